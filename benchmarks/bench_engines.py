@@ -2,7 +2,8 @@
 
     python benchmarks/bench_engines.py [--trials 40] [--pymunk-trials 2] [--duration 1500]
 
-Prints numba compile/cache-load time (not counted), fast-engine trials/s on all cores,
+Prints numba compile/cache-load time (not counted), fast-engine trials/s on all cores (and
+without contact resolution, to show its share),
 pymunk trials/s on all cores, and their ratio. m = 10, n = 20, dt = 0.01 s, Table 1.
 """
 import argparse
@@ -29,6 +30,10 @@ def main():
     t = time.perf_counter()
     fast.run(scn, paper.TABLE1, trial_seeds(1, args.trials))
     fast_rate = args.trials / (time.perf_counter() - t)
+    # where the time goes: the same trials with robots passing through each other
+    t = time.perf_counter()
+    fast.run(scn.replace(collisions='none'), paper.TABLE1, trial_seeds(1, args.trials))
+    free_rate = args.trials / (time.perf_counter() - t)
     ref = make_engine('pymunk')
     t = time.perf_counter()
     ref.run(scn, paper.TABLE1, trial_seeds(1, args.pymunk_trials))
@@ -37,6 +42,8 @@ def main():
           f'{scn.duration:g} s, dt={scn.world.dt} s')
     print(f'numba compile / cache load (not counted): {compile_s:.1f} s')
     print(f'fast engine:   {fast_rate:8.2f} trials/s ({args.trials} trials)')
+    print(f'fast, no contacts: {free_rate:8.2f} trials/s (contacts take '
+          f'{100 * (1 - fast_rate / free_rate):.0f} % of the time)')
     print(f'pymunk engine: {ref_rate:8.3f} trials/s ({args.pymunk_trials} trials)')
     print(f'ratio fast / pymunk: {fast_rate / ref_rate:.0f}x')
 

@@ -28,8 +28,9 @@ def scene(m, n, **kw):
 
 def reading(P, pos, theta, i=0, goal=(0.0, 0.0), tick=0, key=1):
     gx, gy = goal
-    return kernels.sense(i, np.asarray(pos, float), np.asarray(theta, float), gx, gy,
-                         np.uint64(key), tick, P)
+    theta = np.asarray(theta, float)
+    cs = np.column_stack([np.cos(theta), np.sin(theta)])
+    return kernels.sense(i, np.asarray(pos, float), cs, gx, gy, np.uint64(key), tick, P)
 
 
 def far():

@@ -42,8 +42,8 @@ def test_straight_and_turning_motion():
     kernels.headings(theta, P, S.cs)
     wheels = np.array([(0.1, 0.1), (0.0, 0.0)])
     for _ in range(100):
-        kernels.prepare_motion(wheels, P, S.motion)
-        kernels.integrate(pos, theta, S.cs, S.motion, P, S.vel)
+        kernels.prepare_motion(wheels, S.cs, P, S.motion)
+        kernels.integrate(pos, theta, S.cs, S.motion, P)
     assert pos[0] == pytest.approx((0.1, 0.0), abs=1e-12)
     # spinning in place: vl = -vr turns at 2 v / axle without moving
     pos = np.array([(0.0, 0.0), (10.0, 10.0)])
@@ -51,8 +51,8 @@ def test_straight_and_turning_motion():
     kernels.headings(theta, P, S.cs)
     wheels = np.array([(-0.05, 0.05), (0.0, 0.0)])
     for _ in range(100):
-        kernels.prepare_motion(wheels, P, S.motion)
-        kernels.integrate(pos, theta, S.cs, S.motion, P, S.vel)
+        kernels.prepare_motion(wheels, S.cs, P, S.motion)
+        kernels.integrate(pos, theta, S.cs, S.motion, P)
     assert pos[0] == pytest.approx((0.0, 0.0), abs=1e-12)
     assert theta[0] == pytest.approx(2 * 0.05 / paper.AXLE * 1.0)
     assert S.cs[0] == pytest.approx((math.cos(theta[0]), math.sin(theta[0])), abs=1e-12)
@@ -68,8 +68,8 @@ def test_arc_radius_matches_differential_drive():
     kernels.headings(theta, P, S.cs)
     wheels = np.array([(vl, vr), (0.0, 0.0)])
     for _ in range(500):
-        kernels.prepare_motion(wheels, P, S.motion)
-        kernels.integrate(pos, theta, S.cs, S.motion, P, S.vel)
+        kernels.prepare_motion(wheels, S.cs, P, S.motion)
+        kernels.integrate(pos, theta, S.cs, S.motion, P)
     # centre of the circle is at (0, R)
     assert math.hypot(pos[0, 0], pos[0, 1] - R) == pytest.approx(R, rel=1e-6)
 
@@ -78,8 +78,8 @@ def test_contacts_remove_overlap_equally():
     scn, P = scene(1, 1)
     pos = np.array([(0.0, 0.0), (0.05, 0.0)])
     S = kernels.make_scratch(2)
-    n = kernels.contact_candidates(pos, P, S.pairs)
-    kernels.collide(pos, 100.0, 100.0, P, S.pairs, n)
+    n = kernels.contact_candidates(pos, P, S.pairs, S.contact)
+    kernels.collide(pos, 100.0, 100.0, P, S.pairs, n, S.contact)
     assert pos[1, 0] - pos[0, 0] == pytest.approx(2 * P.r)
     assert pos[0, 0] == pytest.approx(-(2 * P.r - 0.05) / 2)
 
@@ -88,30 +88,38 @@ def test_solid_goal_pushes_robots_out():
     scn, P = scene(1, 1, goal_solid=True)
     pos = np.array([(0.1, 0.0), (5.0, 5.0)])
     S = kernels.make_scratch(2)
-    kernels.collide(pos, 0.0, 0.0, P, S.pairs, 0)
+    kernels.collide(pos, 0.0, 0.0, P, S.pairs, 0, S.contact)
     assert pos[0] == pytest.approx((P.r + P.goal_radius, 0.0))
     scn, P = scene(1, 1, goal_solid=False)
     pos = np.array([(0.1, 0.0), (5.0, 5.0)])
-    kernels.collide(pos, 0.0, 0.0, P, S.pairs, 0)
+    kernels.collide(pos, 0.0, 0.0, P, S.pairs, 0, S.contact)
     assert pos[0] == pytest.approx((0.1, 0.0))
 
 
-def test_candidate_pairs_match_all_pairs_over_a_dense_trial():
-    """Per-tick contact candidates give the same trajectory as testing every pair."""
-    scn = ScenarioConfig(n_shepherds=6, n_sheep=30, start_radius=0.5, duration=30.0)
+def test_candidate_pairs_miss_no_contact_over_a_dense_trial():
+    """After every physics step, no pair left out of the tick's contact candidates overlaps."""
+    scn = ScenarioConfig(n_shepherds=6, n_sheep=30, start_radius=0.5, duration=20.0)
     P = kernels.kernel_params(scn)
-    P_all = P._replace(contact_margin=1e9)          # every pair is a candidate
     from shepherd_sim.spawn import initial_state
-    key, pos0, th0 = initial_state(scn, 4)
-    out = []
-    for params in (P, P_all):
-        pos, th = pos0.copy(), th0.copy()
-        S = kernels.make_scratch(scn.n_agents)
-        cmd = np.tile([[1.0, 0.7]], (scn.n_shepherds, 1))
-        for k in range(P.ticks):
-            kernels.advance_tick(pos, th, cmd, np.uint64(key), k, params, S)
-        out.append(pos)
-    assert np.array_equal(out[0], out[1])
+    key, pos, th = initial_state(scn, 4)
+    S = kernels.make_scratch(scn.n_agents)
+    kernels.headings(th, P, S.cs)
+    cmd = np.tile([[1.0, 0.7]], (scn.n_shepherds, 1))
+    iu = np.triu_indices(scn.n_agents, 1)
+    resolved = 0
+    for k in range(P.ticks):
+        n = kernels.contact_candidates(pos, P, S.pairs, S.contact)
+        cand = np.zeros((scn.n_agents, scn.n_agents), bool)
+        cand[S.pairs[:n, 0], S.pairs[:n, 1]] = True
+        for sub in range(1, P.substeps + 1):       # the state after `sub` physics steps
+            p, t, T = pos.copy(), th.copy(), kernels.make_scratch(scn.n_agents)
+            T.cs[:] = S.cs
+            kernels.advance_tick(p, t, cmd, np.uint64(key), k, P._replace(substeps=sub), T)
+            d = np.linalg.norm(p[:, None] - p[None], axis=2)[iu]
+            assert not (d < 2 * P.r - 1e-9)[~cand[iu]].any()
+            resolved += int((d < 2 * P.r + 1e-9)[cand[iu]].sum())
+        kernels.advance_tick(pos, th, cmd, np.uint64(key), k, P, S)
+    assert resolved > 1000                           # the scene is dense enough to test
 
 
 def test_fitness_of_a_hand_computed_state():

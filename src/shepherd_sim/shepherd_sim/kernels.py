@@ -206,11 +206,12 @@ def _sight(ox, oy, c, s, px, py, rho, P):
 
 
 @njit(cache=True, inline='always')
-def sense(i, pos, theta, gx, gy, key, tick, P):
-    """Return the reading I of shepherd i, false-negative noise included."""
+def sense(i, pos, cs, gx, gy, key, tick, P):
+    """Return the reading I of shepherd i, false-negative noise included; cs[i] = (cos, sin)
+    of its heading."""
     N = P.m + P.n
-    c = math.cos(theta[i])
-    s = math.sin(theta[i])
+    c = cs[i, 0]
+    s = cs[i, 1]
     ox = pos[i, 0] + P.origin_offset * c
     oy = pos[i, 1] + P.origin_offset * s
     best = math.inf
@@ -251,10 +252,10 @@ def sense(i, pos, theta, gx, gy, key, tick, P):
 
 
 @njit(cache=True, inline='always')
-def sense_all(pos, theta, tick, key, P, out):
+def sense_all(pos, cs, tick, key, P, out):
     gx, gy = goal_at(tick * P.period, P)
     for i in range(P.m):
-        out[i] = sense(i, pos, theta, gx, gy, key, tick, P)
+        out[i] = sense(i, pos, cs, gx, gy, key, tick, P)
 
 
 # --- wheel commands -----------------------------------------------------------------------
@@ -289,26 +290,40 @@ def _occluded(i, k, pos, d2, P):
 
 @njit(cache=True, inline='always')
 def sheep_force(i, pos, P):
-    """Repulsion F_i on agent i (Eq. 3), world frame, in force units."""
-    N = P.m + P.n
-    end = N                              # agents 0..end-1 repel sheep i
-    if P.fear_overrides == 1:
-        for k in range(P.m):
-            if ((pos[i, 0] - pos[k, 0]) ** 2 + (pos[i, 1] - pos[k, 1]) ** 2
-                    <= P.range_shepherd ** 2):
-                end = P.m                # a shepherd in range: sheep-sheep repulsion ignored
-                break
+    """Repulsion F_i on agent i (Eq. 3), world frame, in force units.
+
+    Agent k repels within its range with c_k / |x_i - x_k|^2 along the unit vector from k to
+    i, distances in force units. With fear_overrides, a shepherd within range_shepherd makes
+    sheep i ignore the other sheep.
+    """
     fx = 0.0
     fy = 0.0
-    for k in range(end):
+    rng = P.range_shepherd
+    ck = P.c_shepherd * P.force_unit * P.force_unit
+    feared = False
+    for k in range(P.m):
         if k == i:
             continue
-        if k < P.m:
-            ck = P.c_shepherd
-            rng = P.range_shepherd
-        else:
-            ck = P.c_sheep
-            rng = P.range_sheep
+        dx = pos[i, 0] - pos[k, 0]
+        if dx > rng or dx < -rng:
+            continue
+        dy = pos[i, 1] - pos[k, 1]
+        d2 = dx * dx + dy * dy
+        if d2 > rng * rng:
+            continue
+        feared = True
+        if d2 < 1e-18 or (P.sheep_occlusion == 1 and _occluded(i, k, pos, d2, P)):
+            continue
+        mag = ck / (d2 * math.sqrt(d2))
+        fx += mag * dx
+        fy += mag * dy
+    if feared and P.fear_overrides == 1:
+        return fx, fy
+    rng = P.range_sheep
+    ck = P.c_sheep * P.force_unit * P.force_unit
+    for k in range(P.m, P.m + P.n):
+        if k == i:
+            continue
         dx = pos[i, 0] - pos[k, 0]
         if dx > rng or dx < -rng:
             continue
@@ -318,8 +333,7 @@ def sheep_force(i, pos, P):
             continue
         if P.sheep_occlusion == 1 and _occluded(i, k, pos, d2, P):
             continue
-        # c_k / |x_i - x_k|^2 along the unit vector from k to i, distances in force units
-        mag = ck * P.force_unit * P.force_unit / (d2 * math.sqrt(d2))
+        mag = ck / (d2 * math.sqrt(d2))
         fx += mag * dx
         fy += mag * dy
     return fx, fy
@@ -379,74 +393,96 @@ def _rotation(x):
 
 @njit(cache=True, inline='always')
 def headings(theta, P, cs):
-    """cs[i] = (cos theta_i, sin theta_i), refreshed once per control tick."""
+    """cs[i] = (cos theta_i, sin theta_i), at the start of a trial; `turn` keeps it current."""
     for i in range(P.m + P.n):
         cs[i, 0] = math.cos(theta[i])
         cs[i, 1] = math.sin(theta[i])
 
 
 @njit(cache=True, inline='always')
-def prepare_motion(wheels, P, motion):
-    """Per robot: v, omega and the rotations by omega dt / 2 and omega dt, for one dt."""
+def prepare_motion(wheels, cs, P, motion):
+    """Per robot, for wheel speeds held from now on: the next physics step's displacement
+    (dx, dy), the rotation (cos, sin) of omega dt, and omega dt.
+
+    Enki moves a robot along its mid-step heading theta + omega dt / 2 (midpoint) or its
+    start-of-step heading (euler); each later step's displacement is the last one turned
+    by omega dt.
+    """
     for i in range(P.m + P.n):
         v = 0.5 * (wheels[i, 0] + wheels[i, 1])
         w = (wheels[i, 1] - wheels[i, 0]) / P.axle
         ch, sh = _rotation(0.5 * w * P.dt)
-        motion[i, 0] = v
-        motion[i, 1] = w
-        motion[i, 2] = ch
-        motion[i, 3] = sh
-        motion[i, 4] = ch * ch - sh * sh
-        motion[i, 5] = 2.0 * ch * sh
-
-
-@njit(cache=True, inline='always')
-def step_velocities(theta, cs, motion, P, vel):
-    """Velocities (vx, vy, omega) of one physics step; advances theta and cs by omega dt.
-
-    Enki moves a robot along its mid-step heading theta + omega dt / 2 (midpoint) or its
-    start-of-step heading (euler).
-    """
-    for i in range(P.m + P.n):
-        v = motion[i, 0]
         c = cs[i, 0]
         sn = cs[i, 1]
         if P.midpoint == 1.0:
-            ch = motion[i, 2]
-            sh = motion[i, 3]
-            vel[i, 0] = v * (c * ch - sn * sh)
-            vel[i, 1] = v * (sn * ch + c * sh)
+            hx = c * ch - sn * sh
+            hy = sn * ch + c * sh
         else:
-            vel[i, 0] = v * c
-            vel[i, 1] = v * sn
-        vel[i, 2] = motion[i, 1]
-        cf = motion[i, 4]
-        sf = motion[i, 5]
+            hx = c
+            hy = sn
+        motion[i, 0] = v * P.dt * hx
+        motion[i, 1] = v * P.dt * hy
+        motion[i, 2] = ch * ch - sh * sh
+        motion[i, 3] = 2.0 * ch * sh
+        motion[i, 4] = w * P.dt
+
+
+@njit(cache=True, inline='always')
+def turn(theta, cs, motion, P):
+    """After one physics step: turn every heading, its (cos, sin) and the displacement by omega dt."""
+    for i in range(P.m + P.n):
+        cf = motion[i, 2]
+        sf = motion[i, 3]
+        dx = motion[i, 0]
+        dy = motion[i, 1]
+        motion[i, 0] = dx * cf - dy * sf
+        motion[i, 1] = dy * cf + dx * sf
+        c = cs[i, 0]
+        sn = cs[i, 1]
         cs[i, 0] = c * cf - sn * sf
         cs[i, 1] = sn * cf + c * sf
-        theta[i] += motion[i, 1] * P.dt
+        theta[i] += motion[i, 4]
 
 
 @njit(cache=True, inline='always')
-def integrate(pos, theta, cs, motion, P, vel):
-    """One physics step of differential drive, velocity held over dt."""
-    step_velocities(theta, cs, motion, P, vel)
+def integrate(pos, theta, cs, motion, P):
+    """One physics step of differential drive, wheel speeds held over dt."""
     for i in range(P.m + P.n):
-        pos[i, 0] += vel[i, 0] * P.dt
-        pos[i, 1] += vel[i, 1] * P.dt
+        pos[i, 0] += motion[i, 0]
+        pos[i, 1] += motion[i, 1]
+    turn(theta, cs, motion, P)
 
 
 @njit(cache=True, inline='always')
-def contact_candidates(pos, P, pairs):
-    """Pairs (i < j) that could touch within one control tick, in (i, j) order; returns count.
+def step_velocities(motion, P, vel):
+    """Velocities (vx, vy, omega) that cover the next physics step's motion in dt."""
+    for i in range(P.m + P.n):
+        vel[i, 0] = motion[i, 0] / P.dt
+        vel[i, 1] = motion[i, 1] / P.dt
+        vel[i, 2] = motion[i, 4] / P.dt
+
+
+@njit(cache=True, inline='always')
+def contact_candidates(pos, P, pairs, W):
+    """Pairs (i < j) that could touch within one control tick, in resolution order; returns
+    their count.
 
     Within a tick no robot moves more than CONTACT_MARGIN / 2 relative to the start, so
-    resolving only these pairs gives the same result as testing all pairs.
+    resolving only these pairs gives the same result as testing all pairs. Order: pairs are
+    grouped into rounds in which no robot appears twice (greedy edge colouring of the (i, j)
+    list), so consecutive resolutions rarely wait on each other; W holds the work arrays.
     """
     N = P.m + P.n
     lim = 2.0 * P.r + P.contact_margin
     lim2 = lim * lim
+    cand = W.cand
+    rnd = W.rounds
+    next_free = W.next_free
+    per_round = W.per_round
+    for i in range(N):
+        next_free[i] = 0
     k = 0
+    nrounds = 0
     for i in range(N):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -456,15 +492,37 @@ def contact_candidates(pos, P, pairs):
                 continue
             dy = pos[j, 1] - yi
             if dx * dx + dy * dy < lim2:
-                pairs[k, 0] = i
-                pairs[k, 1] = j
+                cand[k, 0] = i
+                cand[k, 1] = j
+                r = max(next_free[i], next_free[j])
+                rnd[k] = r
+                next_free[i] = r + 1
+                next_free[j] = r + 1
+                if r + 1 > nrounds:
+                    nrounds = r + 1
                 k += 1
+    for r in range(nrounds + 1):
+        per_round[r] = 0
+    for q in range(k):
+        per_round[rnd[q] + 1] += 1
+    for r in range(nrounds):
+        per_round[r + 1] += per_round[r]        # start offset of each round
+    for q in range(k):
+        r = rnd[q]
+        o = per_round[r]
+        pairs[o, 0] = cand[q, 0]
+        pairs[o, 1] = cand[q, 1]
+        per_round[r] = o + 1                     # ends as the end offset of round r
+    W.nrounds[0] = nrounds
     return k
 
 
 @njit(cache=True, inline='always')
-def collide(pos, gx, gy, P, pairs, npairs):
-    """Enki-style contacts: overlaps removed by position, shared equally (equal masses)."""
+def collide(pos, gx, gy, P, pairs, npairs, W):
+    """Enki-style contacts: overlaps removed by position, shared equally (equal masses).
+
+    Pairs are resolved one after another in the order of `contact_candidates`.
+    """
     N = P.m + P.n
     dmin = 2.0 * P.r
     if P.collisions == 1:
@@ -475,18 +533,17 @@ def collide(pos, gx, gy, P, pairs, npairs):
                 j = pairs[k, 1]
                 dx = pos[j, 0] - pos[i, 0]
                 dy = pos[j, 1] - pos[i, 1]
-                d2 = dx * dx + dy * dy
-                if d2 >= dmin * dmin:
-                    continue
-                d = math.sqrt(d2)
+                d = math.sqrt(dx * dx + dy * dy)
                 if d < 1e-12:
                     dx, dy, d = 1.0, 0.0, 1.0
-                push = 0.5 * (dmin - d) / d
+                # branch-free: resting contacts sit at d = dmin to rounding, where a branch
+                # on d < dmin is unpredictable; a zero push leaves positions bit-unchanged
+                push = max(0.5 * (dmin - d) / d, 0.0)
                 pos[i, 0] -= push * dx
                 pos[i, 1] -= push * dy
                 pos[j, 0] += push * dx
                 pos[j, 1] += push * dy
-                moved = True
+                moved |= push > 0.0
             if not moved:
                 break
     if P.goal_solid == 1:
@@ -540,33 +597,51 @@ class Scratch(NamedTuple):
     nominal: np.ndarray   # (N, 2) wheel speeds before noise, m/s
     wheels: np.ndarray    # (N, 2) wheel speeds after noise, m/s
     cs: np.ndarray        # (N, 2) cos, sin of the headings
-    vel: np.ndarray       # (N, 3) vx, vy, omega of the current physics step
-    motion: np.ndarray    # (N, 6) v, omega, cos/sin of omega dt / 2, cos/sin of omega dt
-    pairs: np.ndarray     # (N (N - 1) / 2, 2) contact candidates
+    vel: np.ndarray       # (N, 3) vx, vy, omega of the current physics step (pymunk)
+    motion: np.ndarray    # (N, 5) step displacement dx, dy, cos/sin of omega dt, omega dt
+    pairs: np.ndarray     # (N (N - 1) / 2, 2) contact candidates in resolution order
+    contact: "ContactWork"
+
+
+class ContactWork(NamedTuple):
+    """Work arrays of `contact_candidates`."""
+
+    cand: np.ndarray       # (N (N - 1) / 2, 2) candidates in (i, j) order
+    rounds: np.ndarray     # (N (N - 1) / 2,) round of each candidate
+    next_free: np.ndarray  # (N,) first round in which robot i is free
+    per_round: np.ndarray  # (2 N + 2,) counts, then end offsets, per round
+    nrounds: np.ndarray    # (1,) number of rounds
+    push: np.ndarray       # (N (N - 1) / 2, 3) dx, dy and push of each pair of a round
 
 
 @njit(cache=True)
 def make_scratch(N):
+    C = max(N * (N - 1) // 2, 1)
+    W = ContactWork(np.zeros((C, 2), np.int64), np.zeros(C, np.int64), np.zeros(N, np.int64),
+                    np.zeros(2 * N + 2, np.int64), np.zeros(1, np.int64),
+                    np.zeros((C, 3)))
     return Scratch(np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 3)),
-                   np.zeros((N, 6)), np.zeros((max(N * (N - 1) // 2, 1), 2), np.int64))
+                   np.zeros((N, 5)), np.zeros((C, 2), np.int64), W)
 
 
 @njit(cache=True)
 def advance_tick(pos, theta, cmd, key, tick, P, S):
-    """Apply cmd for control tick `tick`, run the physics substeps, return f(tick + 1)."""
-    headings(theta, P, S.cs)
+    """Apply cmd for control tick `tick`, run the physics substeps, return f(tick + 1).
+
+    S.cs must hold the headings' (cos, sin) (`headings` at the start of a trial).
+    """
     wheel_commands(pos, S.cs, cmd, P, S.nominal)
-    npairs = contact_candidates(pos, P, S.pairs) if P.collisions == 1 else 0
+    npairs = contact_candidates(pos, P, S.pairs, S.contact) if P.collisions == 1 else 0
     if P.noise_per_step == 0:
         noisy_wheels(S.nominal, key, tick, P, S.wheels)
-        prepare_motion(S.wheels, P, S.motion)
+        prepare_motion(S.wheels, S.cs, P, S.motion)
     for sub in range(P.substeps):
         if P.noise_per_step == 1:
             noisy_wheels(S.nominal, key, tick * P.substeps + sub, P, S.wheels)
-            prepare_motion(S.wheels, P, S.motion)
-        integrate(pos, theta, S.cs, S.motion, P, S.vel)
+            prepare_motion(S.wheels, S.cs, P, S.motion)
+        integrate(pos, theta, S.cs, S.motion, P)
         gx, gy = goal_at(tick * P.period + (sub + 1) * P.dt, P)
-        collide(pos, gx, gy, P, S.pairs, npairs)
+        collide(pos, gx, gy, P, S.pairs, npairs, S.contact)
     gx, gy = goal_at((tick + 1) * P.period, P)
     return flock_cost(pos, gx, gy, P)
 
@@ -579,6 +654,7 @@ def _run_one(w, pos0, theta0, keys, tables, P, counts, frame_every, frames, out)
     readings = np.zeros(P.m, np.int64)
     cmd = np.zeros((P.m, 2))
     S = make_scratch(N)
+    headings(theta, P, S.cs)
     key = keys[w]
     record_counts = counts.shape[0] > 0
     record_frames = frames.shape[0] > 0
@@ -590,7 +666,7 @@ def _run_one(w, pos0, theta0, keys, tables, P, counts, frame_every, frames, out)
                 frames[w, f, i, 0] = pos[i, 0]
                 frames[w, f, i, 1] = pos[i, 1]
                 frames[w, f, i, 2] = theta[i]
-        sense_all(pos, theta, k, key, P, readings)
+        sense_all(pos, S.cs, k, key, P, readings)
         for i in range(P.m):
             cmd[i, 0] = tables[w, readings[i], 0]
             cmd[i, 1] = tables[w, readings[i], 1]

@@ -50,6 +50,7 @@ class World:
         self._readings = np.zeros(scn.n_shepherds, np.int64)
         self._readings_tick = -1
         self._scratch = kernels.make_scratch(N)
+        kernels.headings(self.theta, self.P, self._scratch.cs)
         self._physics = None
         if engine == 'pymunk':
             from .engines.pymunk_engine import PymunkPhysics
@@ -82,7 +83,7 @@ class World:
     def readings(self) -> np.ndarray:
         """Return the readings I of all shepherds (noise included; cached per tick)."""
         if self._readings_tick != self.tick:
-            kernels.sense_all(self.pos, self.theta, self.tick, self.key, self.P, self._readings)
+            kernels.sense_all(self.pos, self._scratch.cs, self.tick, self.key, self.P, self._readings)
             self._readings_tick = self.tick
         return self._readings.copy()
 

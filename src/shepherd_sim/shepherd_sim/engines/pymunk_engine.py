@@ -58,17 +58,17 @@ class PymunkPhysics:
     def advance_tick(self, pos, theta, cmd, key, tick, S):
         """Advance one control tick: same contract as kernels.advance_tick, Chipmunk contacts."""
         P = self.P
-        kernels.headings(theta, P, S.cs)
         kernels.wheel_commands(pos, S.cs, cmd, P, S.nominal)
         if P.noise_per_step == 0:
             kernels.noisy_wheels(S.nominal, key, tick, P, S.wheels)
-            kernels.prepare_motion(S.wheels, P, S.motion)
+            kernels.prepare_motion(S.wheels, S.cs, P, S.motion)
         vel = S.vel
         for sub in range(P.substeps):
             if P.noise_per_step == 1:
                 kernels.noisy_wheels(S.nominal, key, tick * P.substeps + sub, P, S.wheels)
-                kernels.prepare_motion(S.wheels, P, S.motion)
-            kernels.step_velocities(theta, S.cs, S.motion, P, vel)
+                kernels.prepare_motion(S.wheels, S.cs, P, S.motion)
+            kernels.step_velocities(S.motion, P, vel)
+            kernels.turn(theta, S.cs, S.motion, P)
             for i, body in enumerate(self.bodies):
                 body.velocity = float(vel[i, 0]), float(vel[i, 1])
                 body.angular_velocity = float(vel[i, 2])
