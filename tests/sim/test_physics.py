@@ -122,6 +122,24 @@ def test_candidate_pairs_miss_no_contact_over_a_dense_trial():
     assert resolved > 1000                           # the scene is dense enough to test
 
 
+def test_sweep_and_prune_finds_the_all_pairs_candidates_in_order():
+    scn = ScenarioConfig(n_shepherds=40, n_sheep=100)
+    P = kernels.kernel_params(scn)
+    assert P.m + P.n > kernels.SWEEP_MIN_AGENTS
+    rng = np.random.default_rng(5)
+    S = kernels.make_scratch(scn.n_agents)
+    lim = 2 * P.r + P.contact_margin
+    for spread in (0.3, 0.6, 1.2):
+        pos = rng.uniform(0, spread, (scn.n_agents, 2))
+        pos[:10] = pos[:1]                            # ties in x and coincident robots
+        d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
+        brute = [(i, j) for i in range(scn.n_agents) for j in range(i + 1, scn.n_agents)
+                 if abs(pos[j, 0] - pos[i, 0]) < lim and d[i, j] < lim]
+        n = kernels._sweep_candidates(pos, scn.n_agents, lim, lim * lim, S.contact)
+        assert [tuple(p) for p in S.contact.cand[:n]] == brute
+        assert len(brute) > 50
+
+
 def test_fitness_of_a_hand_computed_state():
     # sheep at (1, 0) and (3, 0) in m; centroid (2, 0); goal at the origin
     scn, P = scene(1, 2)

@@ -20,6 +20,7 @@ STREAM_SENSOR = np.uint64(2)
 
 GOAL_STATIC, GOAL_LINE, GOAL_CIRCLE = 0, 1, 2
 GOAL_MOTIONS = {'static': GOAL_STATIC, 'line': GOAL_LINE, 'circle': GOAL_CIRCLE}
+SWEEP_MIN_AGENTS = 48     # contact candidates by sweep and prune above this many robots
 
 
 class KernelParams(NamedTuple):
@@ -462,45 +463,112 @@ def step_velocities(motion, P, vel):
         vel[i, 2] = motion[i, 4] / P.dt
 
 
+@njit(cache=True)
+def _sweep_candidates(pos, N, lim, lim2, W):
+    """`contact_candidates` by sweep and prune along x, for many robots; returns the count."""
+    cand = W.cand
+    found = W.found
+    first = W.first
+    order = W.order
+    # sweep and prune along x: insertion sort of last tick's order (nearly sorted, O(N)),
+    # then each robot is tested only against those ahead of it within lim in x
+    for a in range(1, N):
+        o = order[a]
+        x = pos[o, 0]
+        b = a - 1
+        while b >= 0 and pos[order[b], 0] > x:
+            order[b + 1] = order[b]
+            b -= 1
+        order[b + 1] = o
+    for i in range(N + 1):
+        first[i] = 0
+    k = 0
+    for a in range(N):
+        i = order[a]
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        for b in range(a + 1, N):
+            j = order[b]
+            dx = pos[j, 0] - xi
+            if dx >= lim:
+                break
+            dy = pos[j, 1] - yi
+            if dx * dx + dy * dy < lim2:
+                lo = min(i, j)
+                found[k, 0] = lo
+                found[k, 1] = max(i, j)
+                first[lo + 1] += 1
+                k += 1
+    # into (i, j) order, whatever the sweep's order: counting sort by i, insertion by j
+    for i in range(N):
+        first[i + 1] += first[i]
+    for q in range(k):
+        lo = found[q, 0]
+        o = first[lo]
+        cand[o, 0] = lo
+        cand[o, 1] = found[q, 1]
+        first[lo] = o + 1
+    start = 0
+    for i in range(N):
+        end = first[i]
+        for a in range(start + 1, end):
+            hi = cand[a, 1]
+            b = a - 1
+            while b >= start and cand[b, 1] > hi:
+                cand[b + 1, 1] = cand[b, 1]
+                b -= 1
+            cand[b + 1, 1] = hi
+        start = end
+    return k
+
+
 @njit(cache=True, inline='always')
 def contact_candidates(pos, P, pairs, W):
     """Pairs (i < j) that could touch within one control tick, in resolution order; returns
     their count.
 
     Within a tick no robot moves more than CONTACT_MARGIN / 2 relative to the start, so
-    resolving only these pairs gives the same result as testing all pairs. Order: pairs are
-    grouped into rounds in which no robot appears twice (greedy edge colouring of the (i, j)
-    list), so consecutive resolutions rarely wait on each other; W holds the work arrays.
+    resolving only these pairs gives the same result as testing all pairs. Found by testing
+    all pairs, or above SWEEP_MIN_AGENTS robots by sweep and prune, into the same (i, j)
+    order. Resolution order: pairs grouped into rounds in which no robot appears twice (greedy
+    edge colouring of the (i, j) list), so consecutive resolutions rarely wait on each other.
+    W holds the work arrays.
     """
     N = P.m + P.n
     lim = 2.0 * P.r + P.contact_margin
     lim2 = lim * lim
     cand = W.cand
+    k = 0
+    if N <= SWEEP_MIN_AGENTS:
+        for i in range(N):
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            for j in range(i + 1, N):
+                dx = pos[j, 0] - xi
+                if dx >= lim or dx <= -lim:
+                    continue
+                dy = pos[j, 1] - yi
+                if dx * dx + dy * dy < lim2:
+                    cand[k, 0] = i
+                    cand[k, 1] = j
+                    k += 1
+    else:
+        k = _sweep_candidates(pos, N, lim, lim2, W)
     rnd = W.rounds
     next_free = W.next_free
     per_round = W.per_round
     for i in range(N):
         next_free[i] = 0
-    k = 0
     nrounds = 0
-    for i in range(N):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        for j in range(i + 1, N):
-            dx = pos[j, 0] - xi
-            if dx >= lim or dx <= -lim:
-                continue
-            dy = pos[j, 1] - yi
-            if dx * dx + dy * dy < lim2:
-                cand[k, 0] = i
-                cand[k, 1] = j
-                r = max(next_free[i], next_free[j])
-                rnd[k] = r
-                next_free[i] = r + 1
-                next_free[j] = r + 1
-                if r + 1 > nrounds:
-                    nrounds = r + 1
-                k += 1
+    for q in range(k):
+        i = cand[q, 0]
+        j = cand[q, 1]
+        r = max(next_free[i], next_free[j])
+        rnd[q] = r
+        next_free[i] = r + 1
+        next_free[j] = r + 1
+        if r + 1 > nrounds:
+            nrounds = r + 1
     for r in range(nrounds + 1):
         per_round[r] = 0
     for q in range(k):
@@ -606,6 +674,9 @@ class Scratch(NamedTuple):
 class ContactWork(NamedTuple):
     """Work arrays of `contact_candidates`."""
 
+    order: np.ndarray      # (N,) robots sorted by x at the last tick
+    found: np.ndarray      # (N (N - 1) / 2, 2) candidates (min, max) in sweep order
+    first: np.ndarray      # (N + 1,) per robot i: offset of its pairs (i, j) in cand
     cand: np.ndarray       # (N (N - 1) / 2, 2) candidates in (i, j) order
     rounds: np.ndarray     # (N (N - 1) / 2,) round of each candidate
     next_free: np.ndarray  # (N,) first round in which robot i is free
@@ -617,7 +688,8 @@ class ContactWork(NamedTuple):
 @njit(cache=True)
 def make_scratch(N):
     C = max(N * (N - 1) // 2, 1)
-    W = ContactWork(np.zeros((C, 2), np.int64), np.zeros(C, np.int64), np.zeros(N, np.int64),
+    W = ContactWork(np.arange(N), np.zeros((C, 2), np.int64), np.zeros(N + 1, np.int64),
+                    np.zeros((C, 2), np.int64), np.zeros(C, np.int64), np.zeros(N, np.int64),
                     np.zeros(2 * N + 2, np.int64), np.zeros(1, np.int64),
                     np.zeros((C, 3)))
     return Scratch(np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 3)),
