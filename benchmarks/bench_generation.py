@@ -7,6 +7,10 @@ sigma^(0) = 0.72) x N = 50 trials of m = 10 shepherds and n = 20 sheep for T = 1
 fast engine, exactly as `shepherd evolve` evaluates them. `--trials` / `--duration` shrink the
 sample; the projection scales back to 50 trials of 1500 s. Target: <= 35 s a generation.
 
+`--population near-table1` times a late generation instead: 20 genomes around Table 1
+(atanh of its wheel speeds, Eq. 5 inverted, plus N(0, 0.3^2) per gene), controllers that cage
+the flock, so contacts and the cost of a trial are those of a converged run.
+
 Two projections: from wall-clock time (what you get under the current load) and from the
 CPU time of the engine's threads divided by their number (what idle cores would give; the
 machine is shared, so this is the comparable number).
@@ -19,6 +23,8 @@ import os
 import resource
 import sys
 import time
+
+import numpy as np
 
 from shepherd_evolution.config import EvolutionConfig
 from shepherd_evolution.evaluation import EngineEvaluator
@@ -40,6 +46,8 @@ def main(argv=None) -> int:
     p.add_argument('--duration', type=float, default=paper.T_TRIAL,
                    help='simulated seconds per trial in the sample (default: 1500)')
     p.add_argument('--jobs', type=int, default=None, help='threads (default: all cores)')
+    p.add_argument('--population', choices=('first', 'near-table1'), default='first',
+                   help='first CMA-ES population (default) or 20 genomes around Table 1')
     p.add_argument('--json', action='store_true', help='print one JSON line')
     args = p.parse_args(argv)
     if args.trials < 1 or not args.duration > 0:
@@ -50,7 +58,11 @@ def main(argv=None) -> int:
                                                        duration=args.duration)))
     evaluate = EngineEvaluator(cfg.scenario, 'fast', args.jobs)
     evaluate([[0.0] * cfg.genes], generation_seeds(cfg, 0, 0)[:1, :1])     # compile / load
-    genomes = new_strategy(cfg, 0).ask()
+    if args.population == 'first':
+        genomes = new_strategy(cfg, 0).ask()
+    else:
+        centre = 2.0 * np.arctanh(np.clip(paper.TABLE1, -0.999, 0.999))    # sig^-1 (Eq. 5)
+        genomes = list(centre + np.random.default_rng(0).normal(0, 0.3, (cfg.popsize, 8)))
     seeds = generation_seeds(cfg, 0, 0)
     t0, c0 = time.perf_counter(), cpu_seconds()
     evaluate(genomes, seeds)
@@ -58,7 +70,7 @@ def main(argv=None) -> int:
     idle = (cpu_seconds() - c0) / evaluate.engine.jobs
     scale = (full.trials / cfg.trials) * (full.scenario.duration / cfg.scenario.duration)
     gen_wall, gen_idle = wall * scale, idle * scale
-    r = {'sample_trials': cfg.popsize * cfg.trials, 'sample_duration_s': cfg.scenario.duration,
+    r = {'population': args.population, 'sample_trials': cfg.popsize * cfg.trials, 'sample_duration_s': cfg.scenario.duration,
          'sample_s': wall, 'threads': evaluate.engine.jobs, 'cores': os.cpu_count(),
          'load': os.getloadavg()[0], 'generation_s': gen_wall, 'generation_idle_s': gen_idle,
          'run_min': gen_wall * full.generations / 60,
@@ -73,7 +85,8 @@ def main(argv=None) -> int:
     print(f'fast engine, {r["threads"]} threads on {r["cores"]} cores, load {r["load"]:.1f}; '
           f'sample {r["sample_trials"]} trials of {args.duration:g} s in {wall:.1f} s',
           file=sys.stderr)
-    print(f'one generation ({full.popsize} x {full.trials} trials, m={m}, n={n}, '
+    print(f'one generation ({args.population} population, {full.popsize} x {full.trials} '
+          f'trials, m={m}, n={n}, '
           f'{full.scenario.duration:g} s): {gen_wall:.1f} s wall, {gen_idle:.1f} s on idle '
           f'cores ({"within" if r["ok"] else "OVER"} the {TARGET_S:g} s target)')
     print(f'projected {full.generations}-generation run: {r["run_min"]:.1f} min wall, '
