@@ -32,8 +32,9 @@ WHEEL_CMD = 'wheel_cmd'
 LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# world_state: every tick; a deep queue so that a recorder lagging by a few ticks loses nothing.
-STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+# world_state: every tick; a deep queue so that a subscriber or recorder lagging by up to 1000
+# ticks (a busy machine, a slow Python callback) loses nothing.
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
 # trial_result: latched, a late subscriber still gets the last trial's outcome.

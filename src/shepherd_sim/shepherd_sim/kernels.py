@@ -208,8 +208,10 @@ def _sight(ox, oy, c, s, px, py, rho, P):
 
 @njit(cache=True, inline='always')
 def sense(i, pos, cs, gx, gy, key, tick, P):
-    """Return the reading I of shepherd i, false-negative noise included; cs[i] = (cos, sin)
-    of its heading."""
+    """Return the reading I of shepherd i, false-negative noise included.
+
+    cs[i] holds (cos, sin) of its heading.
+    """
     N = P.m + P.n
     c = cs[i, 0]
     s = cs[i, 1]
@@ -402,8 +404,10 @@ def headings(theta, P, cs):
 
 @njit(cache=True, inline='always')
 def prepare_motion(wheels, cs, P, motion):
-    """Per robot, for wheel speeds held from now on: the next physics step's displacement
-    (dx, dy), the rotation (cos, sin) of omega dt, and omega dt.
+    """Per robot, for wheel speeds held from now on: displacement, rotation and omega dt.
+
+    motion[i] = the next physics step's displacement (dx, dy), the rotation (cos, sin) of
+    omega dt, and omega dt.
 
     Enki moves a robot along its mid-step heading theta + omega dt / 2 (midpoint) or its
     start-of-step heading (euler); each later step's displacement is the last one turned
@@ -430,7 +434,7 @@ def prepare_motion(wheels, cs, P, motion):
 
 @njit(cache=True, inline='always')
 def turn(theta, cs, motion, P):
-    """After one physics step: turn every heading, its (cos, sin) and the displacement by omega dt."""
+    """After one physics step: turn heading, (cos, sin) and displacement by omega dt."""
     for i in range(P.m + P.n):
         cf = motion[i, 2]
         sf = motion[i, 3]
@@ -524,8 +528,7 @@ def _sweep_candidates(pos, N, lim, lim2, W):
 
 @njit(cache=True, inline='always')
 def contact_candidates(pos, P, pairs, W):
-    """Pairs (i < j) that could touch within one control tick, in resolution order; returns
-    their count.
+    """Pairs (i < j) that could touch within one control tick, in resolution order; count.
 
     Within a tick no robot moves more than CONTACT_MARGIN / 2 relative to the start, so
     resolving only these pairs gives the same result as testing all pairs. Found by testing
@@ -668,7 +671,7 @@ class Scratch(NamedTuple):
     vel: np.ndarray       # (N, 3) vx, vy, omega of the current physics step (pymunk)
     motion: np.ndarray    # (N, 5) step displacement dx, dy, cos/sin of omega dt, omega dt
     pairs: np.ndarray     # (N (N - 1) / 2, 2) contact candidates in resolution order
-    contact: "ContactWork"
+    contact: 'ContactWork'
 
 
 class ContactWork(NamedTuple):

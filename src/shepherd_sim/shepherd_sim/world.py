@@ -83,7 +83,8 @@ class World:
     def readings(self) -> np.ndarray:
         """Return the readings I of all shepherds (noise included; cached per tick)."""
         if self._readings_tick != self.tick:
-            kernels.sense_all(self.pos, self._scratch.cs, self.tick, self.key, self.P, self._readings)
+            kernels.sense_all(self.pos, self._scratch.cs, self.tick, self.key, self.P,
+                              self._readings)
             self._readings_tick = self.tick
         return self._readings.copy()
 
