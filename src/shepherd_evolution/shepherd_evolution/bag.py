@@ -619,6 +619,21 @@ class Recorder:
     def counts(self) -> dict[str, int]:
         return {t: i.count for t, i in self.writer.topics.items()}
 
+    def wait_quiet(self, quiet: float, limit: float) -> None:
+        """Block until no message has arrived for `quiet` s, at most `limit` s.
+
+        Another thread spins the node meanwhile, so queued messages of earlier ticks get written.
+        """
+        t_end = time.monotonic() + limit
+        seen, t_last = -1, time.monotonic()
+        while time.monotonic() < t_end:
+            total = sum(self.counts().values())
+            if total != seen:
+                seen, t_last = total, time.monotonic()
+            elif time.monotonic() - t_last >= quiet:
+                return
+            time.sleep(0.05)
+
     def _wanted(self, topic: str) -> bool:
         if topic == self.path.name or any(fnmatch.fnmatchcase(topic, p) for p in self.exclude):
             return False

@@ -133,7 +133,7 @@ class GraphTrial:
         from shepherd_msgs.action import SimulateSteps
         from shepherd_msgs.srv import ResetWorld
         from .bag import Recorder
-        from .commands.record import STOP_GRACE
+        from .commands.record import STOP_DRAIN_MAX, STOP_GRACE
         t0 = time.monotonic()
         ctrls = self.wait_for_graph(scenario.n_shepherds)
         self.configure_sim(scenario, engine)
@@ -159,7 +159,7 @@ class GraphTrial:
             if not trial.success:
                 raise ShepherdError(f'simulate_steps failed: {trial.message}')
             recorder.done.wait(5.0)   # the TrialResult message itself
-            time.sleep(STOP_GRACE)    # messages of the last tick still in flight on other topics
+            recorder.wait_quiet(STOP_GRACE, STOP_DRAIN_MAX)   # earlier ticks still queued
         finally:
             recorder.close()
         counts = recorder.counts()

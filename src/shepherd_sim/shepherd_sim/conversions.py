@@ -28,8 +28,9 @@ ROBOT_PREFIX = 'shepherd_'
 LINE_OF_SIGHT = 'line_of_sight'
 WHEEL_CMD = 'wheel_cmd'
 
-# Per-robot sensor readings and wheel commands (see the module docstring).
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+# Per-robot sensor readings and wheel commands (see the module docstring). Depth 1000: a
+# recorder may lag that many ticks behind the lockstep loop without losing a message.
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # world_state: every tick; a deep queue so that a subscriber or recorder lagging by up to 1000
@@ -41,8 +42,8 @@ STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Visualisation (poses, markers) and /clock.
-VIZ_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+# Visualisation (poses, markers) and /clock; depth 1000 as LOCKSTEP_QOS, for recorders.
+VIZ_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
 

@@ -14,7 +14,8 @@ import time
 from shepherd_sim.errors import ShepherdError
 
 
-STOP_GRACE = 0.5  # s of recording after the --stop-on message
+STOP_GRACE = 0.5  # s without a message that ends the recording after the --stop-on message
+STOP_DRAIN_MAX = 30.0  # s of recording after the --stop-on message at most
 
 
 def add_arguments(parser):
@@ -77,10 +78,17 @@ def run(args) -> int:
                 break
             executor.spin_once(timeout_sec=0.05)
         if recorder.done.is_set() and not stop.is_set():
-            # --stop-on fired: messages of the same tick on other topics may still be in flight
-            t_grace = time.monotonic() + STOP_GRACE
-            while time.monotonic() < t_grace and not stop.is_set():
+            # --stop-on fired: earlier ticks on other topics may still be queued; record until
+            # nothing has arrived for STOP_GRACE (at most STOP_DRAIN_MAX)
+            t_cap = time.monotonic() + STOP_DRAIN_MAX
+            seen, t_idle = -1, time.monotonic()
+            while not stop.is_set() and time.monotonic() < t_cap:
                 executor.spin_once(timeout_sec=0.05)
+                total = sum(recorder.counts().values())
+                if total != seen:
+                    seen, t_idle = total, time.monotonic()
+                elif time.monotonic() - t_idle >= STOP_GRACE:
+                    break
     finally:
         if recorder is not None:
             recorder.close()
