@@ -1,5 +1,5 @@
 """The fidelity study's 'chosen' variant is the default model, and every variant builds."""
-from shepherd_evolution.fidelity import VARIANTS, variant_scenario
+from shepherd_evolution.analysis.fidelity import VARIANTS, variant_scenario
 from shepherd_sim.config import ScenarioConfig
 
 

@@ -10,7 +10,7 @@ import textwrap
 import time
 
 import pytest
-from shepherd_evolution import bag
+from shepherd_evolution.recording import bag
 import yaml
 
 PUBLISHER = textwrap.dedent("""

@@ -140,7 +140,9 @@ def test_the_experiment_and_bag_files_need_no_ros(tmp_path):
         from shepherd_evolution.config import EvolutionConfig
         from shepherd_evolution.evaluation import EngineEvaluator
         from shepherd_evolution.experiment import prepare, run_experiment
-        from shepherd_evolution import bag, remote, node_params
+        from shepherd_evolution import node_params
+        from shepherd_evolution.distributed import remote
+        from shepherd_evolution.recording import bag
         from shepherd_sim.config import ScenarioConfig
         scn = ScenarioConfig(n_shepherds=2, n_sheep=2, duration=2.0)
         cfg = EvolutionConfig(popsize=4, generations=1, trials=2, runs=1, post_trials=1,

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from shepherd_evolution import cli
-from shepherd_evolution.figures import figure_names
-from shepherd_evolution.sweep import Cell, Sweep
+from shepherd_evolution.analysis.figures import figure_names
+from shepherd_evolution.analysis.sweep import Cell, Sweep
 from shepherd_sim import paper
 from shepherd_sim.config import ScenarioConfig
 from shepherd_sim.results import TrialResults
@@ -179,7 +179,7 @@ def test_sweep_recomputes_only_changed_cells(tmp_path):
 
 
 def test_report_quick_indexes_every_png(tmp_path, monkeypatch, extended):
-    from shepherd_evolution.figures import fig_5, fig_6, fig_7
+    from shepherd_evolution.analysis.figures import fig_5, fig_6, fig_7
     monkeypatch.setattr(fig_5, 'QUICK_LEVELS', (0.0, 0.5))
     monkeypatch.setattr(fig_6, 'QUICK_STEP', 1.0)
     monkeypatch.setattr(fig_7, 'QUICK_SHEPHERDS', (2,))

@@ -128,7 +128,7 @@ def test_launch_files_compile_and_guard_their_imports(path):
 
 
 def test_snapshots_png(tmp_path):
-    from shepherd_evolution.snapshot import draw_snapshots, frame_ticks
+    from shepherd_evolution.recording.snapshot import draw_snapshots, frame_ticks
     assert frame_ticks(15000, 6) == [0, 3000, 6000, 9000, 12000, 15000]
     assert frame_ticks(3, 6) == [0, 1, 2, 3]
     world = World(ScenarioConfig(n_shepherds=3, n_sheep=5, duration=1.0), 1)

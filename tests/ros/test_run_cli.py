@@ -79,7 +79,7 @@ def test_interrupt_stops_every_child(ros_env, sig, code):
 
 
 def test_record_writes_a_bag_of_the_trial(ros_env, tmp_path):
-    from shepherd_evolution import bag
+    from shepherd_evolution.recording import bag
     path = tmp_path / 'trial.mcap'
     ns = f'rec_{os.getpid()}'
     done = subprocess.run(

@@ -103,7 +103,7 @@ def test_worker_action_returns_the_engine_fitness(ros):
 
 
 def test_two_workers_share_a_generation_and_match_the_local_evaluator(ros):
-    from shepherd_evolution.remote import RemoteEvaluator
+    from shepherd_evolution.distributed.remote import RemoteEvaluator
     context, worker = ros
     worker('a')
     worker('b')
@@ -124,7 +124,7 @@ def test_two_workers_share_a_generation_and_match_the_local_evaluator(ros):
 
 
 def test_a_dying_worker_loses_no_trials(ros):
-    from shepherd_evolution.remote import RemoteEvaluator
+    from shepherd_evolution.distributed.remote import RemoteEvaluator
     context, worker = ros
     scn = SCENARIO.replace(duration=1500.0)      # about 0.1 s a trial
     doomed = worker('doomed', 'feedback_every:=1')
@@ -161,7 +161,7 @@ def test_a_dying_worker_loses_no_trials(ros):
 
 
 def test_no_workers_is_a_one_line_error(ros):
-    from shepherd_evolution.remote import RemoteEvaluator
+    from shepherd_evolution.distributed.remote import RemoteEvaluator
     context, _ = ros
     ev = RemoteEvaluator(SCENARIO, pattern='/nobody_*/evaluate_trials', discovery_timeout=0.5,
                          context=context)

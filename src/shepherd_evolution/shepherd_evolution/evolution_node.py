@@ -9,7 +9,7 @@ The experiment runs in a background thread (`shepherd_evolution.experiment`); ca
 are evaluated in-process (`evaluator: local`) or by sim_worker nodes (`remote`). After every
 generation it publishes `progress` (EvolutionProgress), and every `record_every` generations
 it runs the run's best controller so far through the node graph and records the trial to
-`<out_dir>/recordings/gen_XXX.mcap` (`shepherd_evolution.graph_trial`).
+`<out_dir>/recordings/gen_XXX.mcap` (`shepherd_evolution.recording.graph_trial`).
 """
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ class EvolutionNode(Node):
         if self.p['evaluator'] == 'local':
             from .evaluation import EngineEvaluator
             return EngineEvaluator(self.cfg.scenario, self.cfg.engine, self.p['jobs'] or None)
-        from .remote import RemoteEvaluator
+        from .distributed.remote import RemoteEvaluator
         return RemoteEvaluator(
             self.cfg.scenario, pattern=self.p['worker_pattern'],
             workers=list(self.p['workers'] or []), min_workers=self.p['min_workers'],
@@ -131,7 +131,7 @@ class EvolutionNode(Node):
     def _record(self, rec, best):
         """Run the best so far through the node graph; a failure only costs the recording."""
         from .evolve import generation_seeds
-        from .graph_trial import GraphTrial
+        from .recording.graph_trial import GraphTrial
         if self._graph is None:
             self._graph = GraphTrial(
                 self, sim_node=self.p['sim_node'], reset_service=self.p['reset_service'],

@@ -23,7 +23,7 @@ def add_arguments(parser):
 def run(args) -> int:
     from shepherd_controller.presets import load_controller
 
-    from ..fidelity import VARIANTS, run_variant, write_csv
+    from ..analysis.fidelity import VARIANTS, run_variant, write_csv
     if args.list:
         for name, (desc, _) in VARIANTS.items():
             print(f'{name:24s} {desc}')

@@ -1,7 +1,7 @@
 """`shepherd figure NAME ...`: draw one figure of the paper (see figures/)."""
 from __future__ import annotations
 
-from ..figures import figure_module, figure_names
+from ..analysis.figures import figure_module, figure_names
 
 
 def add_arguments(parser):

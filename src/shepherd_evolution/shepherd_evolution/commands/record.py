@@ -52,7 +52,7 @@ def run(args) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from ..bag import Recorder
+    from ..recording.bag import Recorder
 
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):

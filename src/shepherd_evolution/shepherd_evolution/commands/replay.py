@@ -50,7 +50,7 @@ def run(args) -> int:
         raise ShepherdError(f'--rate {args.rate} must be > 0')
     if args.delay < 0:
         raise ShepherdError(f'--delay {args.delay} must be >= 0')
-    from ..bag import BagError, bag_info, iter_messages, message_class, qos_profile
+    from ..recording.bag import BagError, bag_info, iter_messages, message_class, qos_profile
     info = bag_info(args.file)
     plan = _plan(info, args.topics)
     if not plan:

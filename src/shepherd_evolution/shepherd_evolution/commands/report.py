@@ -73,7 +73,7 @@ def _run_dir_argv(mod, run_dir):
 
 def plan(args, out, cache) -> list[tuple[str, list[str] | None, str]]:
     """[(figure, argv or None when skipped, note)] in the order of ORDER."""
-    from ..figures import common, figure_module, figure_names
+    from ..analysis.figures import common, figure_module, figure_names
     names = figure_names()
     only = ORDER if args.only is None else tuple(x.strip() for x in args.only.split(','))
     bad = [x for x in only if x not in ORDER]
@@ -120,7 +120,7 @@ def plan(args, out, cache) -> list[tuple[str, list[str] | None, str]]:
 
 def run_figure(name: str, argv: list[str]) -> int:
     from ..cli import ArgumentParser
-    from ..figures import figure_module
+    from ..analysis.figures import figure_module
     mod = figure_module(name)
     parser = ArgumentParser(prog=f'shepherd figure {name}')
     mod.add_arguments(parser)
@@ -137,8 +137,8 @@ def run(args) -> int:
 
     from shepherd_sim.errors import ShepherdError
 
-    from ..figures.paths import data_dir, figures_dir
-    from ..figures.report_index import write_index
+    from ..analysis.figures.paths import data_dir, figures_dir
+    from ..analysis.figures.report_index import write_index
     if args.trials is not None and args.trials < 1:
         raise ConfigError(f'--trials={args.trials} must be >= 1')
     out = Path(args.out) if args.out else figures_dir() / ('report-quick' if args.quick

@@ -135,7 +135,7 @@ def run(args) -> int:
 
 
 def _frame_ticks(ticks, count):
-    from ..snapshot import frame_ticks
+    from ..recording.snapshot import frame_ticks
     return frame_ticks(ticks, count)
 
 
@@ -190,7 +190,7 @@ def _report(result, seconds):
 def _snapshot(path, states, scenario, seed, result):
     from shepherd_sim.conversions import world_state_arrays
 
-    from ..snapshot import draw_snapshots
+    from ..recording.snapshot import draw_snapshots
     frames = []
     for tick in sorted(states):
         pos, theta, goal = world_state_arrays(states[tick])

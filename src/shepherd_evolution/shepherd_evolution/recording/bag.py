@@ -38,7 +38,7 @@ PROFILE = 'ros2'
 SCHEMA_ENCODING = 'ros2msg'
 MESSAGE_ENCODING = 'cdr'
 SEPARATOR = '=' * 80 + '\n'
-LIBRARY = 'shepherd_evolution.bag'
+LIBRARY = 'shepherd_evolution.recording.bag'
 BAG_VERSION = 9
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 

@@ -9,7 +9,7 @@ import time
 from shepherd_sim.errors import ConfigError
 
 from .paths import data_dir, figures_dir
-from ..scenario_args import add_scenario_arguments, scenario_from_args
+from ...scenario_args import add_scenario_arguments, scenario_from_args
 
 EXTENDED = 'extended'      # preset name of the evolved 6-state controller (Figs. 7b, 8)
 

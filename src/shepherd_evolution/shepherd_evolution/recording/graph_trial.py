@@ -103,7 +103,7 @@ class GraphTrial:
 
     def configure_sim(self, scenario, engine: str) -> None:
         from rcl_interfaces.srv import SetParametersAtomically
-        from .conversions import sim_parameters
+        from ..conversions import sim_parameters
         req = SetParametersAtomically.Request(parameters=sim_parameters(scenario, engine))
         res = _wait(self.sim_params.call_async(req), self.graph_timeout, self.sim_params.srv_name)
         if not res.result.successful:
@@ -111,7 +111,7 @@ class GraphTrial:
 
     def set_controller(self, names: list[str], values) -> None:
         from rcl_interfaces.srv import SetParameters
-        from .conversions import parameter_msg
+        from ..conversions import parameter_msg
         futures = []
         for name in names:
             client = self._param_clients.get(name)
@@ -133,7 +133,7 @@ class GraphTrial:
         from shepherd_msgs.action import SimulateSteps
         from shepherd_msgs.srv import ResetWorld
         from .bag import Recorder
-        from .commands.record import STOP_DRAIN_MAX, STOP_GRACE
+        from ..commands.record import STOP_DRAIN_MAX, STOP_GRACE
         t0 = time.monotonic()
         ctrls = self.wait_for_graph(scenario.n_shepherds)
         self.configure_sim(scenario, engine)

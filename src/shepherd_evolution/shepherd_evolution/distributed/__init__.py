@@ -1,0 +1,1 @@
+"""Distributing trials: ROS sim_worker nodes (remote.py) and cluster backends."""
