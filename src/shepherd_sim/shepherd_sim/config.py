@@ -205,7 +205,7 @@ def load_yaml(path: str | Path, what: str):
     return parse_yaml(read_text(path, what), str(path))
 
 
-NESTED = ('world', 'scenario')
+NESTED = ('world', 'scenario', 'camera')
 
 
 def fields_of(cls) -> list[dataclasses.Field]:

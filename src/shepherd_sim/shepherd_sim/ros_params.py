@@ -1,7 +1,8 @@
 """ROS parameters of the sim node, declared by looping over the config dataclasses.
 
 One parameter per field of `ScenarioConfig` (e.g. `n_sheep`), of its `WorldConfig`
-(`world.dt`, ...) and of `SimNodeConfig` below (the node's own settings). Units, help and
+(`world.dt`, ...), of `SimNodeConfig` below (the node's own settings) and of its
+`CameraConfig` (`camera.width`, ...: the simulated cameras of `sensing: camera`). Units, help and
 allowed values come from the field metadata, so `ros2 param describe` shows them. The
 parameters are dynamically typed: `duration:=20` (an integer) is accepted for a float field,
 and every value is checked by the config classes themselves (`shepherd_sim.config`); a bad
@@ -9,13 +10,15 @@ value is a `ConfigError` naming the parameter.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from .camera import CameraConfig
 from .config import (coerce_fields, fields_of, param, ScenarioConfig, validate_fields,
                      WorldConfig)
 from .errors import ConfigError
 
 WORLD_PREFIX = 'world.'
+CAMERA_PREFIX = 'camera.'
 
 
 @dataclass(frozen=True)
@@ -45,9 +48,15 @@ class SimNodeConfig:
     frame_id: str = param('world', '', 'frame of poses and markers')
     clock_topic: str = param('/clock', '', "topic of the simulated clock; '' = do not publish "
                              '(read at reset)')
+    sensing: str = param('direct', '', 'direct: publish each shepherd\'s line_of_sight reading; '
+                         'camera: publish its camera/image_raw image instead (read at reset)',
+                         choices=('direct', 'camera'))
+    camera: CameraConfig = field(default_factory=CameraConfig)
 
     def __post_init__(self):
         validate_fields(self, '')
+        if not isinstance(self.camera, CameraConfig):
+            raise ConfigError(f'camera={self.camera!r} must be a CameraConfig')
 
 
 @dataclass(frozen=True)
@@ -64,6 +73,7 @@ def specs() -> list[Spec]:
     out = [Spec(f.name, f, SimNodeConfig) for f in fields_of(SimNodeConfig)]
     out += [Spec(f.name, f, ScenarioConfig) for f in fields_of(ScenarioConfig)]
     out += [Spec(WORLD_PREFIX + f.name, f, WorldConfig) for f in fields_of(WorldConfig)]
+    out += [Spec(CAMERA_PREFIX + f.name, f, CameraConfig) for f in fields_of(CameraConfig)]
     return out
 
 
@@ -93,7 +103,8 @@ def values_of(scenario: ScenarioConfig | None = None,
     """Map parameter name -> value for a scenario and node settings (defaults if None)."""
     scenario = scenario or ScenarioConfig()
     settings = settings or SimNodeConfig()
-    objs = {SimNodeConfig: settings, ScenarioConfig: scenario, WorldConfig: scenario.world}
+    objs = {SimNodeConfig: settings, ScenarioConfig: scenario, WorldConfig: scenario.world,
+            CameraConfig: settings.camera}
     return {s.name: getattr(objs[s.owner], s.field.name) for s in specs()}
 
 
@@ -109,11 +120,13 @@ def build(values: dict) -> tuple[SimNodeConfig, ScenarioConfig]:
     unknown = sorted(set(values) - set(names()))
     if unknown:
         raise ConfigError(f'unknown parameter {unknown[0]}')
-    groups = {SimNodeConfig: {}, ScenarioConfig: {}, WorldConfig: {}}
+    groups = {SimNodeConfig: {}, ScenarioConfig: {}, WorldConfig: {}, CameraConfig: {}}
     for spec in specs():
         if spec.name in values:
             groups[spec.owner][spec.field.name] = values[spec.name]
-    settings = SimNodeConfig(**coerce_fields(SimNodeConfig, groups[SimNodeConfig]))
+    camera = CameraConfig(**coerce_fields(CameraConfig, groups[CameraConfig], CAMERA_PREFIX))
+    settings = SimNodeConfig(camera=camera,
+                             **coerce_fields(SimNodeConfig, groups[SimNodeConfig]))
     scenario = ScenarioConfig.from_dict(dict(groups[ScenarioConfig], world=groups[WorldConfig]))
     return settings, scenario
 
@@ -137,9 +150,12 @@ def params_yaml(scenario: ScenarioConfig | None = None, settings: SimNodeConfig 
     """Return a ROS 2 params file (`<node_key>: ros__parameters:`) of every sim parameter."""
     import yaml
     values = values_of(scenario, settings)
-    flat = {k: v for k, v in values.items() if not k.startswith(WORLD_PREFIX)}
-    world = {k[len(WORLD_PREFIX):]: v for k, v in values.items() if k.startswith(WORLD_PREFIX)}
-    text = yaml.safe_dump({node_key: {'ros__parameters': dict(flat, world=world)}},
+    nested = {}
+    for prefix in (WORLD_PREFIX, CAMERA_PREFIX):
+        nested[prefix[:-1]] = {k[len(prefix):]: v for k, v in values.items()
+                               if k.startswith(prefix)}
+    flat = {k: v for k, v in values.items() if '.' not in k}
+    text = yaml.safe_dump({node_key: {'ros__parameters': dict(flat, **nested)}},
                           sort_keys=False, default_flow_style=False)
     if not comments:
         return text

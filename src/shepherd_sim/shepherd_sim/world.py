@@ -80,6 +80,10 @@ class World:
     def goal(self) -> tuple[float, float]:
         return kernels.goal_at(self.sim_time, self.P)
 
+    def heading_vectors(self) -> np.ndarray:
+        """(N, 2) (cos, sin) of every heading, exactly as the sensor uses them (a copy)."""
+        return self._scratch.cs.copy()
+
     def readings(self) -> np.ndarray:
         """Return the readings I of all shepherds (noise included; cached per tick)."""
         if self._readings_tick != self.tick:
