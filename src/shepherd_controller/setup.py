@@ -36,6 +36,7 @@ setup(
         'console_scripts': [
             'controller_node = shepherd_controller.controller_node:main',
             'controller_container = shepherd_controller.controller_container:main',
+            'line_of_sight_node = shepherd_controller.line_of_sight_node:main',
         ],
     },
 )

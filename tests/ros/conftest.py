@@ -56,15 +56,17 @@ def make_graph(ros_env, tmp_path):
     """Start node graphs; everything stops at teardown.
 
     The factory takes shepherds, sheep, duration, seed, processes ('container' or
-    'separate'), sim_params, controller_params (default: controller table1), controllers,
-    sim, tag, namespace, domain_id, keep (world_state ticks to store) and wait (until the
-    graph is connected), and returns a Graph.
+    'separate'), sim_params, controller_params (default: controller table1), sensing_params
+    (camera sensing: line_of_sight_node parameters), controllers, sim, tag, namespace,
+    domain_id, keep (world_state ticks to store) and wait (until the graph is connected), and
+    returns a Graph.
     """
     started = []
 
     def make(shepherds=3, sheep=5, duration=20.0, seed=1, processes='container',
              sim_params=None, controller_params=None, controllers=True, tag='g', env=None,
-             keep=None, namespace=None, domain_id=None, wait=True, sim=True):
+             keep=None, namespace=None, domain_id=None, wait=True, sim=True,
+             sensing_params=None):
         ns = namespace or unique_namespace(tag)
         scn = ScenarioConfig(n_shepherds=shepherds, n_sheep=sheep, duration=duration)
         child_env = dict(ros_env.env if env is None else env)
@@ -79,14 +81,15 @@ def make_graph(ros_env, tmp_path):
             graph.start('sim_node', bringup.sim_command(ns, params))
         if controllers:
             for name, argv in bringup.controller_commands(
-                    processes, shepherds, ns, controller_params or {'controller': 'table1'}):
+                    processes, shepherds, ns, controller_params or {'controller': 'table1'},
+                    sensing_params):
                 graph.start(name, argv)
         client = bringup.SimClient(ns, domain_id=domain_id, keep=keep, check=graph.check,
                                    name='test_client')
         started.append(client)
         if wait:
             if controllers:
-                client.wait_ready(shepherds, timeout=90.0)
+                client.wait_ready(shepherds, timeout=90.0, camera=sensing_params is not None)
             else:
                 client.spin_until(lambda: client.missing(0) == [], 90.0, 'the sim node')
         return Graph(graph, client, ns, scn, seed)

@@ -1,9 +1,11 @@
 """m controller nodes in one process, like a component container, on one fast executor.
 
-    controller_container --shepherds 10 [--namespace /sim] [--ros-args -p controller:=table1]
+    controller_container --shepherds 10 [--namespace /sim] [--sensing camera]
+        [--ros-args -p controller:=table1]
 
-Node i lives in namespace `<namespace>/shepherd_<i>`. `--ros-args` parameters apply to every
-node (all shepherds run the identical controller). Do not remap `__ns` here: it would move
+Node i lives in namespace `<namespace>/shepherd_<i>`; with `--sensing camera` a
+`line_of_sight_node` beside each controller turns the robot's camera image into its reading.
+`--ros-args` parameters apply to every node (all shepherds run the identical controller). Do not remap `__ns` here: it would move
 every node into the same namespace; use `--namespace`.
 """
 from __future__ import annotations
@@ -39,6 +41,9 @@ def parse_args(argv):
                              '(default 10)')
     parser.add_argument('--namespace', default='', metavar='NS',
                         help='namespace of the simulator (default: the root)')
+    parser.add_argument('--sensing', choices=('direct', 'camera'), default='direct',
+                        help='camera: also run a line_of_sight_node per shepherd (default: '
+                             'direct, readings from the simulator)')
     args = parser.parse_args(argv)
     if args.shepherds < 1:
         parser.error(f'--shepherds must be >= 1, got {args.shepherds}')
@@ -48,9 +53,17 @@ def parse_args(argv):
 def main(args=None):
     argv = sys.argv if args is None else args
     options = parse_args(remove_ros_args(argv)[1:])
-    return run_nodes('controller_container', lambda: [
-        ControllerNode(namespace=robot_namespace(options.namespace, i))
-        for i in range(options.shepherds)], argv)
+    return run_nodes('controller_container', lambda: make_nodes(options), argv)
+
+
+def make_nodes(options) -> list:
+    nodes = [ControllerNode(namespace=robot_namespace(options.namespace, i))
+             for i in range(options.shepherds)]
+    if options.sensing == 'camera':
+        from .line_of_sight_node import LineOfSightNode
+        nodes += [LineOfSightNode(namespace=robot_namespace(options.namespace, i))
+                  for i in range(options.shepherds)]
+    return nodes
 
 
 if __name__ == '__main__':

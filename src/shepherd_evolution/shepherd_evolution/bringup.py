@@ -78,19 +78,31 @@ def sim_command(namespace: str = '', params: dict | None = None,
 
 
 def controller_commands(processes: str, shepherds: int, namespace: str = '',
-                        params: dict | None = None) -> list[tuple[str, list[str]]]:
-    """List (name, argv) of the controller processes: a container, or a node per shepherd."""
+                        params: dict | None = None, sensing_params: dict | None = None
+                        ) -> list[tuple[str, list[str]]]:
+    """List (name, argv) of the controller processes: a container, or a node per shepherd.
+
+    With `sensing_params` (camera sensing) every shepherd also gets a line_of_sight_node with
+    those parameters: in the container, or as a process `shepherd_<i>_sensor`.
+    """
     from shepherd_sim.conversions import robot_name
     if processes == 'container':
         argv = ['controller_container', '--shepherds', str(shepherds)]
         if absolute(namespace):
             argv += ['--namespace', absolute(namespace)]
-        return [('controllers', argv + ros_args(None, params))]
+        if sensing_params is not None:
+            argv += ['--sensing', 'camera']
+        return [('controllers', argv + ros_args(None, dict(sensing_params or {},
+                                                           **(params or {}))))]
     if processes != 'separate':
         raise ShepherdError(f'processes={processes!r} is not allowed; choose container or '
                             'separate')
-    return [(robot_name(i), ['controller_node'] + ros_args(
+    out = [(robot_name(i), ['controller_node'] + ros_args(
         f'{absolute(namespace)}/{robot_name(i)}', params)) for i in range(shepherds)]
+    if sensing_params is not None:
+        out += [(f'{robot_name(i)}_sensor', ['line_of_sight_node'] + ros_args(
+            f'{absolute(namespace)}/{robot_name(i)}', sensing_params)) for i in range(shepherds)]
+    return out
 
 
 # --- processes ---------------------------------------------------------------------
@@ -359,10 +371,18 @@ class SimClient:
         self.spin_until(future.done, timeout, f'the answer of {what}')
         return future.result()
 
-    def missing(self, shepherds: int, recorder: bool = False) -> list[str]:
-        """List what the graph still lacks, by name (empty when connected)."""
-        from shepherd_sim.conversions import LINE_OF_SIGHT, robot_topic, WHEEL_CMD
+    def missing(self, shepherds: int, recorder: bool = False, camera: bool = False
+                ) -> list[str]:
+        """List what the graph still lacks, by name (empty when connected).
+
+        `camera`: the sim publishes images, and a line_of_sight_node per shepherd must read them.
+        """
+        from shepherd_sim.conversions import CAMERA_IMAGE, LINE_OF_SIGHT, robot_topic, WHEEL_CMD
         out = []
+        for i in range(shepherds if camera else 0):
+            if self.node.count_subscribers(topic(self.namespace,
+                                                 robot_topic(i, CAMERA_IMAGE))) == 0:
+                out.append(f'line_of_sight_node {i}')
         if not self._simulate.server_is_ready():
             out.append('simulate_steps')
         if not self._reset.service_is_ready():
@@ -380,11 +400,12 @@ class SimClient:
             out.append('recorder')
         return out
 
-    def wait_ready(self, shepherds: int, timeout: float = 60.0, recorder: bool = False):
+    def wait_ready(self, shepherds: int, timeout: float = 60.0, recorder: bool = False,
+                   camera: bool = False):
         """Wait until the sim, its services and all m controllers are in the graph."""
         deadline = time.monotonic() + timeout
         while True:
-            missing = self.missing(shepherds, recorder)
+            missing = self.missing(shepherds, recorder, camera)
             if not missing:
                 return
             self.check()

@@ -26,6 +26,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 ROBOT_PREFIX = 'shepherd_'
 LINE_OF_SIGHT = 'line_of_sight'
+CAMERA_IMAGE = 'camera/image_raw'   # sensing: camera, instead of line_of_sight
 WHEEL_CMD = 'wheel_cmd'
 
 # Per-robot sensor readings and wheel commands (see the module docstring). Depth 1000: a
@@ -84,6 +85,20 @@ def line_of_sight_msg(tick: int, reading: int, stamp: Time) -> LineOfSight:
     msg.stamp = stamp
     msg.tick = int(tick)
     msg.reading = int(reading)
+    return msg
+
+
+def image_msg(pixels: np.ndarray, encoding: str, stamp: Time, frame_id: str):
+    """Build a sensor_msgs/Image from (height, width, channels) uint8 pixels."""
+    from sensor_msgs.msg import Image
+    msg = Image()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.height, msg.width = int(pixels.shape[0]), int(pixels.shape[1])
+    msg.encoding = encoding
+    msg.is_bigendian = 0
+    msg.step = int(pixels.shape[1] * pixels.shape[2])
+    msg.data = _bytes(pixels)
     return msg
 
 

@@ -3,7 +3,9 @@
 Each tick k the node publishes every shepherd's reading on `shepherd_<i>/line_of_sight` and
 advances the world once all m answers for tick k have arrived on `shepherd_<i>/wheel_cmd`
 (mode `lockstep`; on `timeout` the missing robots keep their last command or stop), or on a
-wall timer with whatever commands came in (mode `realtime`). It runs only when asked to: the
+wall timer with whatever commands came in (mode `realtime`). With `sensing: camera` it
+publishes each shepherd's camera image on `shepherd_<i>/camera/image_raw` instead of the
+reading (`shepherd_sim.camera`); a `line_of_sight_node` per robot turns it into the reading. It runs only when asked to: the
 `simulate_steps` action, the `step_world` service, `pause` with data=false, or `autostart`.
 Parameters: `shepherd_sim.ros_params`; messages: `shepherd_sim.conversions`.
 """
@@ -31,6 +33,7 @@ from visualization_msgs.msg import MarkerArray
 
 from . import conversions as conv
 from . import ros_params
+from .camera import Camera
 from .errors import ConfigError
 from .node_main import run_nodes
 from .world import World
@@ -68,7 +71,9 @@ class SimNode(Node):
                            self.create_publisher(PoseArray, 'sheep/poses', conv.VIZ_QOS))
         self._markers_pub = self.create_publisher(MarkerArray, 'markers', conv.VIZ_QOS)
         self._clock_pub = None
-        self._robots = []  # per shepherd: (line_of_sight publisher, wheel_cmd subscription)
+        self._robots = []  # per shepherd: (line_of_sight or image publisher, wheel_cmd sub)
+        self._sensing = None
+        self._camera = None
         self.create_service(ResetWorld, 'reset_world', self._on_reset,
                             callback_group=self._control)
         self.create_service(StepWorld, 'step_world', self._on_step_world,
@@ -93,6 +98,7 @@ class SimNode(Node):
         self._world = world
         self._mode = settings.mode
         m = world.n_shepherds
+        self._set_sensing(settings, world)
         self._set_robots(m)
         self._cmd = np.zeros((m, 2))
         self._got = [False] * m      # a command for this tick arrived (lockstep: tick == k)
@@ -109,14 +115,28 @@ class SimNode(Node):
         if settings.autostart:
             self._start_run(0)
 
+    def _set_sensing(self, settings, world):
+        """Camera images or readings: rebuild the per-robot topics when that changes."""
+        self._camera = (Camera(world.scenario, settings.camera)
+                        if settings.sensing == 'camera' else None)
+        if settings.sensing != self._sensing:
+            self._set_robots(0)
+            self._sensing = settings.sensing
+
     def _set_robots(self, m):
         while len(self._robots) > m:
             pub, sub = self._robots.pop()
             self.destroy_publisher(pub)
             self.destroy_subscription(sub)
         for i in range(len(self._robots), m):
-            pub = self.create_publisher(LineOfSight, conv.robot_topic(i, conv.LINE_OF_SIGHT),
-                                        conv.LOCKSTEP_QOS)
+            if self._sensing == 'camera':
+                from sensor_msgs.msg import Image
+                pub = self.create_publisher(Image, conv.robot_topic(i, conv.CAMERA_IMAGE),
+                                            conv.LOCKSTEP_QOS)
+            else:
+                pub = self.create_publisher(LineOfSight,
+                                            conv.robot_topic(i, conv.LINE_OF_SIGHT),
+                                            conv.LOCKSTEP_QOS)
             sub = self.create_subscription(
                 WheelCommand, conv.robot_topic(i, conv.WHEEL_CMD),
                 lambda msg, i=i: self._on_wheel_cmd(i, msg), conv.LOCKSTEP_QOS)
@@ -181,8 +201,15 @@ class SimNode(Node):
         """Publish the readings of the current tick and wait for the answers."""
         w = self._world
         stamp = conv.time_msg(conv.tick_ns(w.tick, w.scenario.world.control_period))
-        for (pub, _), reading in zip(self._robots, self._readings.tolist()):
-            pub.publish(conv.line_of_sight_msg(w.tick, reading, stamp))
+        if self._camera is not None:
+            encoding = self._camera.config.encoding
+            for i, ((pub, _), pixels) in enumerate(zip(self._robots,
+                                                       self._camera.render_world(w))):
+                pub.publish(conv.image_msg(pixels, encoding, stamp,
+                                           conv.robot_topic(i, 'camera')))
+        else:
+            for (pub, _), reading in zip(self._robots, self._readings.tolist()):
+                pub.publish(conv.line_of_sight_msg(w.tick, reading, stamp))
         self._waiting = True
         self._deadline = time.monotonic() + self._settings.timeout
         if self._mode == 'lockstep' and self._n_got == len(self._robots):

@@ -33,6 +33,10 @@ def add_arguments(parser):
     g.add_argument('--processes', choices=('container', 'separate'), default='container',
                    help='controllers in one controller_container process, or one '
                         'controller_node process per shepherd (default: container)')
+    g.add_argument('--sensing', choices=('direct', 'camera'), default='direct',
+                   help='direct: the sim sends each reading; camera: it sends camera images '
+                        'and a line_of_sight_node per shepherd classifies them (default: '
+                        'direct)')
     g.add_argument('--timeout', type=float, default=None, metavar='S',
                    help='lockstep deadline for the commands of a tick, wall-clock s '
                         "(default: the sim node's, 0.5)")
@@ -85,8 +89,12 @@ def run(args) -> int:
 
     controller = load_controller(args.controller)
     scenario = scenario_from_args(args, controller.sensor_states)
+    camera = args.sensing == 'camera'
+    if camera and scenario.sensor_noise > 0:
+        raise ConfigError(f'--noise {scenario.sensor_noise:g}: camera images are noise-free; '
+                          'sensor noise needs --sensing direct')
     settings = ros_params.SimNodeConfig(engine=args.engine, seed=args.seed, mode='lockstep',
-                                        autostart=False,
+                                        autostart=False, sensing=args.sensing,
                                         **({} if args.timeout is None
                                            else {'timeout': args.timeout}))
     env = dict(os.environ)
@@ -95,7 +103,8 @@ def run(args) -> int:
     m = scenario.n_shepherds
     print(f'shepherd run: {m} shepherds, {scenario.n_sheep} sheep, controller '
           f'{controller.name or args.controller}, seed {args.seed}, {scenario.ticks} ticks '
-          f'({scenario.duration:g} s), lockstep, controllers in '
+          f'({scenario.duration:g} s), lockstep, {"camera sensing, " if camera else ""}'
+          f'controllers in '
           f'{"one container" if args.processes == "container" else f"{m} processes"}',
           flush=True)
 
@@ -106,7 +115,7 @@ def run(args) -> int:
         graph.start('sim_node', bringup.sim_command(args.namespace, params_file=params_file))
         for name, argv in bringup.controller_commands(
                 args.processes, m, args.namespace, {'controller': _controller_spec(
-                    args.controller)}):
+                    args.controller)}, _sensing_params(settings, scenario) if camera else None):
             graph.start(name, argv)
         if args.record:
             argv = ['shepherd', 'record', args.record, '--stop-on', 'trial_result']
@@ -117,7 +126,7 @@ def run(args) -> int:
         client = bringup.SimClient(args.namespace, args.domain_id, keep=frames.__contains__,
                                    check=graph.check)
         try:
-            client.wait_ready(m, args.startup_timeout, recorder=bool(args.record))
+            client.wait_ready(m, args.startup_timeout, recorder=bool(args.record), camera=camera)
             reply = client.reset(args.seed)
             if not reply.success:
                 raise ShepherdError(f'reset_world failed: {reply.message}')
@@ -132,6 +141,13 @@ def run(args) -> int:
     if args.record:
         print(f'recorded: {args.record}')
     return 0
+
+
+def _sensing_params(settings, scenario) -> dict:
+    """line_of_sight_node parameters matching the sim's cameras: the sensor's cone."""
+    from shepherd_controller.image_classifier import matching_sim
+    return dict(matching_sim(settings.camera, scenario).to_dict(),
+                control_period=scenario.world.control_period)
 
 
 def _frame_ticks(ticks, count):

@@ -1,0 +1,155 @@
+"""A shepherd's line-of-sight sensor made from its camera: image in, LineOfSight out.
+
+In namespace `shepherd_<i>` (or a robot's namespace) it classifies each `camera/image_raw`
+image (sensor_msgs/Image: rgb8, bgr8, rgba8 or bgra8; `shepherd_controller.image_classifier`)
+and publishes the reading on `line_of_sight`, for the `controller_node` beside it. The tick is
+round(stamp / control_period). A bad image (unknown encoding, empty, size not matching its
+step) gets a rate-limited warning and no reading. Safety: when no valid image has come for
+`watchdog` s, it publishes a zero `geometry_msgs/Twist` on `cmd_vel` (and again every
+`watchdog` s until images return), which stops an e-puck driven by epuck_ros2.
+
+Parameters: the fields of `ClassifierConfig`, `control_period`, `watchdog`,
+`image_reliability` (reliable | best_effort); all but the last two change at run time.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+from geometry_msgs.msg import Twist
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
+from shepherd_msgs.msg import LineOfSight
+from shepherd_sim import conversions as wire
+from shepherd_sim.errors import ConfigError
+from shepherd_sim.node_main import run_nodes
+
+from . import conversions as conv
+from .image_classifier import (Classifier, ClassifierConfig, decode, ImageError,
+                               tick_from_stamp)
+
+_DEFAULTS = ClassifierConfig().to_dict()
+PARAMETERS = (
+    ('fov', _DEFAULTS['fov'], 'horizontal field of view of the image [rad]'),
+    ('cone_half_angle', _DEFAULTS['cone_half_angle'],
+     'half-width of the line-of-sight cone [rad]'),
+    ('cone_centre', _DEFAULTS['cone_centre'], 'direction of the cone, positive to the left [rad]'),
+    ('scene_rows', _DEFAULTS['scene_rows'], 'image rows seeing the scene: [lo, hi] fractions of '
+     'the height from the top'),
+    ('goal_rows', _DEFAULTS['goal_rows'], 'image rows of the goal detector ([lo, hi] fractions; '
+     '[] = none)'),
+    ('sensor_states', _DEFAULTS['sensor_states'], '4 (Eq. 1) or 6 (Eq. 8, needs goal_rows)'),
+    ('min_pixels', _DEFAULTS['min_pixels'], 'pixels of a colour class needed to see it'),
+    ('sheep_hsv', _DEFAULTS['sheep_hsv'], 'colour class of sheep: hue_lo hue_hi [deg] '
+     'sat_lo sat_hi val_lo val_hi [0..1]; hue_lo > hue_hi wraps through 0'),
+    ('shepherd_hsv', _DEFAULTS['shepherd_hsv'], 'colour class of shepherds (as sheep_hsv)'),
+    ('goal_hsv', _DEFAULTS['goal_hsv'], 'colour class of the goal (as sheep_hsv)'),
+    ('control_period', 0.1, 'tick = round(image stamp / control_period) [s]'),
+    ('watchdog', 0.5, 'no valid image for this long: publish a zero Twist on cmd_vel; '
+     '0 = off [s]'),
+    ('image_reliability', 'reliable', 'QoS of the image subscription: reliable (the simulator, '
+     'lockstep) or best_effort (any camera driver)'),
+)
+CLASSIFIER_NAMES = tuple(_DEFAULTS)
+NAMES = [name for name, _, _ in PARAMETERS]
+WARN_PERIOD = 1.0   # s between warnings about bad images
+
+
+def image_qos(reliability: str):
+    if reliability == 'reliable':
+        return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    if reliability == 'best_effort':
+        return qos_profile_sensor_data
+    raise ConfigError(f'image_reliability={reliability!r} is not allowed; choose one of: '
+                      'reliable, best_effort')
+
+
+def _settings(values):
+    """(Classifier, control_period, watchdog) from parameter values; ConfigError if bad."""
+    cfg = {k: values[k] for k in CLASSIFIER_NAMES}
+    for k in ('scene_rows', 'goal_rows', 'sheep_hsv', 'shepherd_hsv', 'goal_hsv'):
+        cfg[k] = tuple(cfg[k] or ())
+    for k in ('fov', 'cone_half_angle', 'cone_centre'):
+        if isinstance(cfg[k], int) and not isinstance(cfg[k], bool):
+            cfg[k] = float(cfg[k])
+    period, watchdog = values['control_period'], values['watchdog']
+    if isinstance(period, bool) or not isinstance(period, (int, float)) or not period > 0:
+        raise ConfigError(f'control_period={period!r} must be > 0 s')
+    if isinstance(watchdog, bool) or not isinstance(watchdog, (int, float)) or watchdog < 0:
+        raise ConfigError(f'watchdog={watchdog!r} must be >= 0 s (0 = off)')
+    return Classifier(ClassifierConfig.from_dict(cfg)), float(period), float(watchdog)
+
+
+class LineOfSightNode(Node):
+    """Camera image in, line-of-sight reading out (see the module docstring)."""
+
+    def __init__(self, namespace=None, context=None):
+        super().__init__('line_of_sight_node', namespace=namespace, context=context)
+        for name, default, text in PARAMETERS:
+            self.declare_parameter(name, default, ParameterDescriptor(
+                name=name, description=text, dynamic_typing=True))
+        values = {p.name: p.value for p in self.get_parameters(NAMES)}
+        self._classifier, self._period, watchdog = _settings(values)
+        qos = image_qos(values['image_reliability'])
+        self._pub = self.create_publisher(LineOfSight, wire.LINE_OF_SIGHT, wire.LOCKSTEP_QOS)
+        self.create_subscription(Image, wire.CAMERA_IMAGE, self._on_image, qos)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._last_image = time.monotonic()
+        self._last_stop = None
+        self._last_warning = -WARN_PERIOD
+        self._watchdog = watchdog
+        self._stop_pub = None
+        if watchdog > 0:
+            self._stop_pub = self.create_publisher(Twist, conv.CMD_VEL, conv.TWIST_QOS)
+            self.create_timer(max(0.01, watchdog / 4), self._on_watchdog, clock=self._steady)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def _on_image(self, msg):
+        try:
+            rgb = decode(msg.encoding, msg.width, msg.height, msg.step, msg.data)
+        except ImageError as exc:
+            now = time.monotonic()
+            if now - self._last_warning >= WARN_PERIOD:
+                self._last_warning = now
+                self.get_logger().warning(f'image dropped, no reading: {exc}')
+            return
+        self._last_image = time.monotonic()
+        self._last_stop = None
+        stamp = msg.header.stamp
+        tick = tick_from_stamp(stamp.sec * 1_000_000_000 + stamp.nanosec, self._period)
+        self._pub.publish(wire.line_of_sight_msg(tick, self._classifier.reading(rgb), stamp))
+
+    def _on_watchdog(self):
+        now = time.monotonic()
+        if now - self._last_image < self._watchdog:
+            return
+        if self._last_stop is None:
+            self.get_logger().warning(f'no camera image for {self._watchdog:g} s: stopping the '
+                                      'robot (zero Twist on cmd_vel)')
+        if self._last_stop is None or now - self._last_stop >= self._watchdog:
+            self._last_stop = now
+            self._stop_pub.publish(Twist())
+
+    def _on_set_parameters(self, params):
+        values = {p.name: p.value for p in self.get_parameters(NAMES)}
+        for p in params:
+            if p.name in ('watchdog', 'image_reliability') and p.value != values[p.name]:
+                return SetParametersResult(successful=False,
+                                           reason=f'{p.name} is read at start-up only')
+            values[p.name] = p.value
+        try:
+            self._classifier, self._period, _ = _settings(values)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+
+def main(args=None):
+    return run_nodes('line_of_sight_node', lambda: [LineOfSightNode()], args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,139 @@
+"""Camera sensing: sim images -> line_of_sight_node -> controller_node, and its safety."""
+import time
+
+import pytest
+
+from shepherd_controller.image_classifier import matching_sim
+from shepherd_controller.presets import load_controller
+from shepherd_sim.camera import CameraConfig
+from shepherd_sim.config import ScenarioConfig
+
+
+def _sensing(scenario):
+    return dict(matching_sim(CameraConfig(), scenario).to_dict(), control_period=0.1)
+
+
+@pytest.mark.parametrize('processes, states, controller', [
+    ('container', 4, 'table1'), ('separate', 6, 'extended')])
+def test_camera_trial_is_bit_identical_to_direct_sensing(make_graph, ref, processes, states,
+                                                         controller):
+    shepherds = 3
+    g = make_graph(shepherds=shepherds, sheep=5, duration=20.0, seed=11, processes=processes,
+                   keep=lambda tick: True, tag=f'cam{states}',
+                   sim_params={'sensing': 'camera', 'sensor_states': states},
+                   controller_params={'controller': controller},
+                   sensing_params=_sensing(ScenarioConfig(sensor_states=states)))
+    scenario = g.scenario.replace(sensor_states=states)
+    world, outcome, states_ref = ref.trial(scenario, g.seed, load_controller(controller))
+    assert g.client.reset(g.seed).success
+    result = g.client.simulate(0)
+    assert result.success, result.message
+    trial = result.trial
+    assert trial.ticks == scenario.ticks
+    assert trial.fitness == outcome.fitness            # bit for bit
+    assert trial.sheep_in_goal == outcome.in_goal
+    assert (trial.missed_deadlines, list(trial.missing_robots)) == (0, [])
+    g.client.wait_state(scenario.ticks)
+    assert sorted(g.client.states) == list(range(scenario.ticks + 1))
+    for tick, msg in g.client.states.items():
+        ref.state_equal(msg, *states_ref[tick])
+
+
+class _Probe:
+    """A test node that publishes images to one robot and collects what comes back."""
+
+    def __init__(self, namespace):
+        import rclpy
+        from geometry_msgs.msg import Twist
+        from sensor_msgs.msg import Image
+        from shepherd_msgs.msg import LineOfSight
+        from shepherd_sim import conversions as wire
+        self.context = rclpy.Context()
+        rclpy.init(args=[], context=self.context)
+        self.node = rclpy.create_node('probe', namespace=namespace, context=self.context)
+        from rclpy.executors import SingleThreadedExecutor
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.readings, self.twists = [], []
+        self.pub = self.node.create_publisher(Image, wire.CAMERA_IMAGE, 10)
+        self.node.create_subscription(LineOfSight, wire.LINE_OF_SIGHT, self.readings.append,
+                                      wire.LOCKSTEP_QOS)
+        self.node.create_subscription(Twist, 'cmd_vel', self.twists.append, 10)
+        self.Image = Image
+
+    def image(self, encoding, width, height, step, data, stamp_ns=0):
+        msg = self.Image(encoding=encoding, width=width, height=height, step=step)
+        msg.data = bytes(data)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        return msg
+
+    def spin_until(self, condition, timeout):
+        deadline = time.monotonic() + timeout
+        while not condition() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+        return condition()
+
+    def close(self):
+        import rclpy
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def robot(ros_env, tmp_path):
+    """One line_of_sight_node process in its own namespace, and a probe beside it."""
+    from shepherd_evolution import bringup
+    from tests.ros.conftest import unique_namespace
+    ns = unique_namespace('los')
+    graph = bringup.Bringup(ros_env.env, log_dir=tmp_path, grace=5.0)
+    graph.start('los', ['line_of_sight_node'] + bringup.ros_args(
+        ns, {'fov': 0.3, 'watchdog': 0.3, 'image_reliability': 'best_effort'}))
+    probe = _Probe(ns)
+    assert probe.spin_until(lambda: probe.pub.get_subscription_count() > 0, 60.0)
+    yield graph, probe
+    probe.close()
+    graph.shutdown()
+
+
+def _red(width, height, channels=3):
+    return bytes([214, 40, 40, 255][:channels]) * (width * height)
+
+
+def _connect(probe):
+    """Publish good images until the node answers (both directions discovered)."""
+    deadline = time.monotonic() + 60.0
+    while not probe.readings and time.monotonic() < deadline:
+        probe.pub.publish(probe.image('rgb8', 3, 2, 9, _red(3, 2)))
+        probe.spin_until(lambda: probe.readings, 0.2)
+    assert probe.readings, 'line_of_sight_node never answered'
+    probe.readings.clear()
+
+
+def test_bad_images_warn_and_give_no_reading_then_good_ones_do(robot):
+    graph, probe = robot
+    _connect(probe)
+    bad = [probe.image('mono8', 3, 2, 3, bytes(6)),
+           probe.image('rgb8', 0, 2, 0, b''),
+           probe.image('rgb8', 3, 2, 8, _red(3, 2)),          # 18 bytes, step says 16
+           probe.image('bgra8', 3, 2, 11, _red(3, 2, 4)[:22])]  # step < width x 4
+    for msg in bad:
+        probe.pub.publish(msg)
+    probe.pub.publish(probe.image('rgb8', 3, 2, 9, _red(3, 2), stamp_ns=1_700_000_000))
+    assert probe.spin_until(lambda: probe.readings, 30.0)
+    probe.spin_until(lambda: False, 0.5)
+    graph.check()                                       # still alive: no crash
+    assert [(r.tick, r.reading) for r in probe.readings] == [(17, 1)]   # only the good one
+    log = graph.children['los'].log_path.read_text()
+    assert 'image dropped, no reading' in log
+    assert log.count('image dropped') < len(bad)        # rate limited
+
+
+def test_watchdog_stops_the_robot_when_images_stop(robot):
+    graph, probe = robot
+    _connect(probe)
+    probe.twists.clear()
+    assert probe.spin_until(lambda: probe.twists, 30.0)
+    stop = probe.twists[0]
+    assert (stop.linear.x, stop.linear.y, stop.angular.z) == (0.0, 0.0, 0.0)
+    assert 'stopping the robot' in graph.children['los'].log_path.read_text()
+    assert probe.readings == []      # no image, no reading
