@@ -153,33 +153,27 @@ class Classifier:
                                    _band(cfg.goal_rows, height) if cfg.goal_rows else None)
         return self._geometry[key]
 
-    def counts(self, rgb: np.ndarray, band) -> dict:
-        """Pixels of each colour class in the cone columns of the row band."""
-        c0, c1, _, _ = self._layout(*rgb.shape[:2])
-        h, s, v = hsv(rgb[band[0]:band[1], c0:c1])
-        return {name: int(np.count_nonzero(_match(h, s, v, r))) for name, r in self._ranges}
-
-    def seen(self, rgb: np.ndarray, band) -> str | None:
-        """The colour class that wins the cone's vote in the row band, or None."""
-        counts = self.counts(rgb, band)
-        best = None
-        for name in CLASSES:
-            if counts[name] >= self.config.min_pixels and (
-                    best is None or counts[name] > counts[best]):
-                best = name
-        return best
-
     def reading(self, rgb: np.ndarray) -> int:
         """Reading I of one (height, width, 3) RGB image."""
-        _, _, scene, goal = self._layout(*rgb.shape[:2])
-        kind = self.seen(rgb, scene)
-        if self.config.sensor_states == 4:
-            return paper.NOTHING if kind is None else READING_OF[kind]
-        agent = paper.NOTHING if kind in (None, 'goal') else READING_OF[kind]
-        if self.counts(rgb, goal)['goal'] >= self.config.min_pixels:
-            return paper.GOAL if agent == paper.NOTHING else agent + 3
-        return agent
+        return int(self.readings(rgb[None])[0])
 
+    def readings(self, images: np.ndarray) -> np.ndarray:
+        """Readings I of (k, height, width, 3) RGB images of one size, as an int64 array."""
+        cfg = self.config
+        c0, c1, scene, goal = self._layout(*images.shape[1:3])
+        h, s, v = hsv(images[:, :, c0:c1])
+        counts = np.stack([_match(h, s, v, r)[:, scene[0]:scene[1]].sum(axis=(1, 2))
+                           for _, r in self._ranges])              # (3, k) in CLASSES order
+        seen = counts >= cfg.min_pixels
+        vote = np.argmax(np.where(seen, counts, -1), axis=0)      # ties: first in CLASSES
+        kind = np.where(seen.any(axis=0), np.array([READING_OF[n] for n in CLASSES])[vote],
+                        paper.NOTHING)
+        if cfg.sensor_states == 4:
+            return kind
+        agent = np.where(kind == paper.GOAL, paper.NOTHING, kind)
+        g = _match(h, s, v, cfg.goal_hsv)[:, goal[0]:goal[1]].sum(axis=(1, 2))
+        with_goal = np.where(agent == paper.NOTHING, paper.GOAL, agent + 3)
+        return np.where(g >= cfg.min_pixels, with_goal, agent)
 
 def _band(band, height):
     centres = (np.arange(height) + 0.5) / height
