@@ -9,6 +9,7 @@ from shepherd_msgs.msg import LineOfSight
 from shepherd_msgs.srv import ResetWorld
 from shepherd_sim import conversions as conv
 from shepherd_sim import paper, ros_params
+from shepherd_sim.camera import CameraConfig
 from shepherd_sim.config import fields_of, ScenarioConfig, WorldConfig
 from shepherd_sim.errors import ConfigError
 from shepherd_sim.world import World
@@ -65,19 +66,44 @@ def test_sim_parameters_cover_every_config_field():
         assert f.name in names
     for f in fields_of(WorldConfig):
         assert f'world.{f.name}' in names
+    for f in fields_of(CameraConfig):
+        assert f'camera.{f.name}' in names
     settings, scn = ros_params.build(ros_params.values_of())
     assert scn == ScenarioConfig() and settings == ros_params.SimNodeConfig()
     with pytest.raises(ConfigError, match='unknown parameter bogus'):
         ros_params.build({'bogus': 1})
     with pytest.raises(ConfigError, match='world.sheep_k1=.x. must be a number'):
         ros_params.build({'world.sheep_k1': 'x'})
+    with pytest.raises(ConfigError, match="camera.encoding='mono8' is not allowed"):
+        ros_params.build({'camera.encoding': 'mono8'})
+    settings, _ = ros_params.build({'sensing': 'camera', 'camera.width': 31})
+    assert (settings.sensing, settings.camera.width) == ('camera', 31)
+
+
+@pytest.mark.parametrize('name', ['line_of_sight', 'epuck', 'webots_epuck'])
+def test_line_of_sight_yaml_files_are_valid_classifiers(name):
+    from shepherd_controller import line_of_sight_node as los
+    from shepherd_controller.image_classifier import ClassifierConfig
+    data = yaml.safe_load((ROOT / f'src/shepherd_controller/config/{name}.yaml').read_text())
+    params = data['/**']['ros__parameters']
+    assert sorted(params) == sorted(los.NAMES)
+    for value in params.values():   # ROS arrays are typed: no ints among floats
+        if isinstance(value, list):
+            assert len({type(v) for v in value}) <= 1, value
+    los._settings(params)           # a ConfigError would fail the test
+    los.image_qos(params['image_reliability'])
+    if name == 'line_of_sight':     # the node's defaults, written out
+        assert params == dict(ClassifierConfig().to_dict(), control_period=0.1, watchdog=0.5,
+                              image_reliability='reliable')
 
 
 def test_sim_yaml_holds_the_defaults():
     data = yaml.safe_load((ROOT / 'src/shepherd_sim/config/sim.yaml').read_text())
     params = data['/**/sim_node']['ros__parameters']
     world = params.pop('world')
-    flat = dict(params, **{f'world.{k}': v for k, v in world.items()})
+    camera = params.pop('camera')
+    flat = dict(params, **{f'world.{k}': v for k, v in world.items()},
+                **{f'camera.{k}': v for k, v in camera.items()})
     assert ros_params.build(flat) == (ros_params.SimNodeConfig(), ScenarioConfig())
     assert sorted(flat) == sorted(ros_params.names())
 

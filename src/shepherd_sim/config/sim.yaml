@@ -1,7 +1,9 @@
 # Defaults of every sim_node parameter (shepherd_sim.ros_params: node settings, then the
-# ScenarioConfig and WorldConfig fields of shepherd_sim.config, with their units). The key
+# ScenarioConfig and WorldConfig fields of shepherd_sim.config and the camera.* fields of
+# shepherd_sim.camera.CameraConfig, with their units). The key
 # /**/sim_node matches a sim_node in any namespace.
-# Scenario, world, mode, engine, seed and clock_topic take effect at the next reset_world;
+# Scenario, world, camera, mode, engine, seed, clock_topic and sensing take effect at the next
+# reset_world;
 # the other parameters at once. Regenerate with
 #   python -c "from shepherd_sim import ros_params as p; print(p.params_yaml(node_key='/**/sim_node', comments=True), end='')"
 /**/sim_node:
@@ -17,6 +19,7 @@
     publish_every: 10  # period of the heavy visualisation topics (shepherds/poses, sheep/poses, markers) [ticks]
     frame_id: world  # frame of poses and markers
     clock_topic: /clock  # topic of the simulated clock; '' = do not publish (read at reset)
+    sensing: direct  # direct: publish each shepherd's line_of_sight reading; camera: publish its camera/image_raw image instead (read at reset)
     n_shepherds: 10  # m, number of shepherds
     n_sheep: 20  # n, number of sheep
     sensor_states: 4  # sensor model: 4 (Eq. 1) or 6 with goal sensor (Eq. 8)
@@ -62,3 +65,14 @@
       sheep_fear_overrides: true  # a shepherd within sheep_shepherd_range makes a sheep ignore other sheep
       sheep_occlusion: false  # sheep perceive only agents not hidden behind others
       sheep_min_speed: -.inf  # lower clip of the sheep forward speed (0 = never reverse) [m/s]
+    camera:
+      width: 15  # pixels per image row [px]
+      fov: 0.0  # horizontal field of view; 0 = width * 2 * world.sensor_half_angle (one pixel per sensor cone) [rad]
+      rows: 1  # image rows showing the scene [px]
+      goal_rows: 1  # image rows on top showing only the goal (goal detector) [px]
+      origin_offset: -1.0  # camera position ahead of the robot centre; < 0 = where world.sensor_origin puts the sensor [m]
+      encoding: rgb8  # pixel encoding of the images
+      background_color: '#808080'  # colour of empty pixels (#rrggbb)
+      sheep_color: '#d62828'  # colour of sheep (#rrggbb)
+      shepherd_color: '#2ca02c'  # colour of shepherds (#rrggbb)
+      goal_color: '#1f4fe0'  # colour of the goal (#rrggbb)
