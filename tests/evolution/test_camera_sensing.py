@@ -29,3 +29,10 @@ def test_sign_test():
     assert sign_test(0, 0) == 1.0
     assert sign_test(5, 5) == 1.0
     assert abs(sign_test(10, 0) - 2 / 1024) < 1e-12
+
+
+def test_cone_crop_keeps_the_columns_inside_the_cone():
+    from shepherd_evolution.analysis.camera_sensing import cone_crop
+    assert cone_crop(64, 0.656, 0.1) == {'width': 20, 'fov': 20 * 0.656 / 64}
+    assert cone_crop(52, 0.84, 0.1)['width'] == 12
+    assert cone_crop(15, 3.0, 0.1) == {'width': 1, 'fov': 0.2}

@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 import math
 
+from numba import njit
 import numpy as np
 from shepherd_sim import paper
 from shepherd_sim.errors import ConfigError
@@ -137,7 +138,7 @@ class Classifier:
 
     def __init__(self, config: ClassifierConfig | None = None):
         self.config = cfg = config or ClassifierConfig()
-        self._ranges = [(name, getattr(cfg, f'{name}_hsv')) for name in CLASSES]
+        self._table = np.array([getattr(cfg, f'{name}_hsv') for name in CLASSES], np.float64)
         self._geometry = {}
 
     def _layout(self, height, width):
@@ -161,19 +162,18 @@ class Classifier:
         """Readings I of (k, height, width, 3) RGB images of one size, as an int64 array."""
         cfg = self.config
         c0, c1, scene, goal = self._layout(*images.shape[1:3])
-        h, s, v = hsv(images[:, :, c0:c1])
-        counts = np.stack([_match(h, s, v, r)[:, scene[0]:scene[1]].sum(axis=(1, 2))
-                           for _, r in self._ranges])              # (3, k) in CLASSES order
-        seen = counts >= cfg.min_pixels
-        vote = np.argmax(np.where(seen, counts, -1), axis=0)      # ties: first in CLASSES
-        kind = np.where(seen.any(axis=0), np.array([READING_OF[n] for n in CLASSES])[vote],
+        counts = np.zeros((images.shape[0], 4), np.int64)
+        _count(np.ascontiguousarray(images), c0, c1, scene[0], scene[1],
+               goal if goal is not None else (0, 0), self._table, counts)
+        seen = counts[:, :3] >= cfg.min_pixels                   # (k, 3) in CLASSES order
+        vote = np.argmax(np.where(seen, counts[:, :3], -1), axis=1)   # ties: first in CLASSES
+        kind = np.where(seen.any(axis=1), np.array([READING_OF[n] for n in CLASSES])[vote],
                         paper.NOTHING)
         if cfg.sensor_states == 4:
             return kind
         agent = np.where(kind == paper.GOAL, paper.NOTHING, kind)
-        g = _match(h, s, v, cfg.goal_hsv)[:, goal[0]:goal[1]].sum(axis=(1, 2))
         with_goal = np.where(agent == paper.NOTHING, paper.GOAL, agent + 3)
-        return np.where(g >= cfg.min_pixels, with_goal, agent)
+        return np.where(counts[:, 3] >= cfg.min_pixels, with_goal, agent)
 
 def _band(band, height):
     centres = (np.arange(height) + 0.5) / height
@@ -183,23 +183,51 @@ def _band(band, height):
     return rows[0], rows[-1] + 1
 
 
-def hsv(rgb: np.ndarray):
-    """Hue (deg, [0, 360)), saturation and value ([0, 1]) of uint8 RGB pixels."""
-    x = rgb.astype(np.float32) / np.float32(255.0)
-    r, g, b = x[..., 0], x[..., 1], x[..., 2]
-    v = x.max(axis=-1)
-    chroma = v - x.min(axis=-1)
-    s = np.where(v > 0, chroma / np.where(v > 0, v, 1), 0)
-    safe = np.where(chroma > 0, chroma, 1)
-    h = np.where(v == r, (g - b) / safe, np.where(v == g, 2 + (b - r) / safe, 4 + (r - g) / safe))
-    h = np.where(chroma > 0, (60 * h) % 360, 0)
-    return h, s, v
+@njit(cache=True)
+def hsv(r, g, b):
+    """Hue (deg, [0, 360)), saturation and value ([0, 1]) of one 8-bit RGB pixel."""
+    v = max(r, g, b)
+    chroma = v - min(r, g, b)
+    if chroma == 0:
+        return 0.0, 0.0, v / 255.0
+    if v == r:
+        h = (g - b) / chroma
+    elif v == g:
+        h = 2.0 + (b - r) / chroma
+    else:
+        h = 4.0 + (r - g) / chroma
+    return (60.0 * h) % 360.0, chroma / v, v / 255.0
 
 
-def _match(h, s, v, r):
-    hue = (h >= r[0]) & (h <= r[1]) if r[0] <= r[1] else (h >= r[0]) | (h <= r[1])
-    return hue & (s >= r[2]) & (s <= r[3]) & (v >= r[4]) & (v <= r[5])
+@njit(cache=True)
+def _is(h, s, v, t, k):
+    """Pixel (h, s, v) is in colour class k of table t (rows: hue lo, hi, sat lo, hi, ...)."""
+    if t[k, 0] <= t[k, 1]:
+        if h < t[k, 0] or h > t[k, 1]:
+            return False
+    elif h < t[k, 0] and h > t[k, 1]:
+        return False
+    return t[k, 2] <= s and s <= t[k, 3] and t[k, 4] <= v and v <= t[k, 5]
 
+
+@njit(cache=True)
+def _count(images, c0, c1, s0, s1, goal, table, counts):
+    """counts[i] = pixels of each class (CLASSES order) in the scene cone, then goal pixels
+    in the goal detector's cone."""
+    g0, g1 = goal
+    for i in range(images.shape[0]):
+        for row in range(min(s0, g0 if g1 > g0 else s0), max(s1, g1)):
+            in_scene = s0 <= row < s1
+            in_goal = g0 <= row < g1
+            for col in range(c0, c1):
+                h, s, v = hsv(float(images[i, row, col, 0]), float(images[i, row, col, 1]),
+                              float(images[i, row, col, 2]))
+                if in_scene:
+                    for k in range(3):
+                        if _is(h, s, v, table, k):
+                            counts[i, k] += 1
+                if in_goal and _is(h, s, v, table, 2):
+                    counts[i, 3] += 1
 
 def matching_sim(camera, scenario) -> ClassifierConfig:
     """The classifier for the sim's cameras (a shepherd_sim CameraConfig) in `scenario`.
@@ -211,8 +239,7 @@ def matching_sim(camera, scenario) -> ClassifierConfig:
     height = camera.goal_rows + camera.rows
     classes = {}
     for name in CLASSES:
-        rgb = np.array([[parse_color(getattr(camera, f'{name}_color'))]], np.uint8)
-        h, s, v = (float(a[0, 0]) for a in hsv(rgb))
+        h, s, v = hsv(*(float(c) for c in parse_color(getattr(camera, f'{name}_color'))))
         classes[f'{name}_hsv'] = ((h - 20) % 360, (h + 20) % 360, max(0.0, s - 0.25), 1.0,
                                   max(0.0, v - 0.25), 1.0)
     return ClassifierConfig(

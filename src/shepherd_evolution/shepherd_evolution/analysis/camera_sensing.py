@@ -23,15 +23,26 @@ import sys
 
 import numpy as np
 
-# Cameras compared with direct sensing: name -> (what it is, CameraConfig keywords).
+# Cameras compared with direct sensing: name -> (what it is, width px, fov rad); None = the
+# sim's default camera (one pixel per sensor cone).
 CAMERAS = {
-    'cone_pixel': ('one pixel per sensor cone (the sim default: bit-identical)', {}),
-    'epuck64': ('e-puck camera at width 64: 0.656 rad (fx 941 px at 640), about 20 columns '
-                'in the cone', {'width': 64, 'fov': 0.656}),
-    'webots52': ("Webots' e-puck camera: 52 px over 0.84 rad, about 12 columns in the cone",
-                 {'width': 52, 'fov': 0.84}),
+    'cone_pixel': ('one pixel per sensor cone (the sim default: bit-identical)', None, None),
+    'epuck64': ('e-puck camera at width 64 over 0.656 rad (fx 941 px at 640): 20 columns in '
+                'the cone', 64, 0.656),
+    'webots52': ("Webots' e-puck camera, 52 px over 0.84 rad: 12 columns in the cone", 52, 0.84),
 }
 
+
+def cone_crop(width: int, fov: float, half_angle: float) -> dict:
+    """CameraConfig keywords of the columns of a camera that lie in the cone.
+
+    The other columns never change a reading, so rendering only these is the same trial,
+    faster: k columns of the same angular width fov / width, centred on the heading.
+    """
+    step = fov / width
+    angles = ((width - 1) / 2.0 - np.arange(width)) * step
+    k = int(np.count_nonzero(np.abs(angles) <= half_angle)) or 1
+    return {'width': k, 'fov': k * step}
 
 def camera_trial(scenario, seed: int, controller, camera_config, classifier_config=None):
     """Run one camera-sensing trial: (TrialOutcome, ticks whose reading equals the direct one)."""
@@ -52,7 +63,9 @@ def camera_trial(scenario, seed: int, controller, camera_config, classifier_conf
 
 
 def _one(job):
-    scenario, seed, controller, camera_kw = job
+    scenario, seed, controller, camera = job
+    _, width, fov = CAMERAS[camera]
+    camera_kw = {} if width is None else cone_crop(width, fov, scenario.world.sensor_half_angle)
     from shepherd_sim.camera import CameraConfig
     from shepherd_sim.controller_table import as_table
     from shepherd_sim.world import World
@@ -79,7 +92,7 @@ def compare(camera: str, trials: int, seed: int = 0, jobs: int = 1, scenario=Non
     scenario = scenario or ScenarioConfig()
     controller = paper.TABLE1 if controller is None else controller
     seeds = [int(s) for s in trial_seeds(seed, trials)]
-    jobs_list = [(scenario, s, controller, CAMERAS[camera][1]) for s in seeds]
+    jobs_list = [(scenario, s, controller, camera) for s in seeds]
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as pool:
             rows = list(pool.map(_one, jobs_list))
