@@ -5,8 +5,8 @@
 
 Node i lives in namespace `<namespace>/shepherd_<i>`; with `--sensing camera` a
 `line_of_sight_node` beside each controller turns the robot's camera image into its reading.
-`--ros-args` parameters apply to every node (all shepherds run the identical controller). Do not remap `__ns` here: it would move
-every node into the same namespace; use `--namespace`.
+`--ros-args` parameters apply to every node (all shepherds run the identical controller). Do
+not remap `__ns` here: it would move every node into the same namespace; use `--namespace`.
 """
 from __future__ import annotations
 

@@ -128,7 +128,7 @@ def decode(encoding: str, width: int, height: int, step: int, data) -> np.ndarra
 
 
 def tick_from_stamp(stamp_ns: int, control_period: float) -> int:
-    """The tick of a stamp: round(stamp / control_period), in integer ns."""
+    """Return the tick of a stamp: round(stamp / control_period), in integer ns."""
     period = int(round(control_period * 1e9))
     return int((int(stamp_ns) + period // 2) // period)
 
@@ -140,6 +140,7 @@ class Classifier:
         self.config = cfg = config or ClassifierConfig()
         self._table = np.array([getattr(cfg, f'{name}_hsv') for name in CLASSES], np.float64)
         self._geometry = {}
+        self.readings(np.zeros((1, 1, 1, 3), np.uint8))   # compile now, not on the first image
 
     def _layout(self, height, width):
         key = (height, width)
@@ -155,11 +156,11 @@ class Classifier:
         return self._geometry[key]
 
     def reading(self, rgb: np.ndarray) -> int:
-        """Reading I of one (height, width, 3) RGB image."""
+        """Return the reading I of one (height, width, 3) RGB image."""
         return int(self.readings(rgb[None])[0])
 
     def readings(self, images: np.ndarray) -> np.ndarray:
-        """Readings I of (k, height, width, 3) RGB images of one size, as an int64 array."""
+        """Return the readings I of (k, height, width, 3) RGB images of one size (int64)."""
         cfg = self.config
         c0, c1, scene, goal = self._layout(*images.shape[1:3])
         counts = np.zeros((images.shape[0], 4), np.int64)
@@ -174,6 +175,7 @@ class Classifier:
         agent = np.where(kind == paper.GOAL, paper.NOTHING, kind)
         with_goal = np.where(agent == paper.NOTHING, paper.GOAL, agent + 3)
         return np.where(counts[:, 3] >= cfg.min_pixels, with_goal, agent)
+
 
 def _band(band, height):
     centres = (np.arange(height) + 0.5) / height
@@ -212,8 +214,10 @@ def _is(h, s, v, t, k):
 
 @njit(cache=True)
 def _count(images, c0, c1, s0, s1, goal, table, counts):
-    """counts[i] = pixels of each class (CLASSES order) in the scene cone, then goal pixels
-    in the goal detector's cone."""
+    """Count the pixels of each class in the cone: scene (CLASSES order), then goal detector.
+
+    counts[i, :3]: scene rows s0..s1, counts[i, 3]: goal pixels in the goal rows; columns c0..c1.
+    """
     g0, g1 = goal
     for i in range(images.shape[0]):
         for row in range(min(s0, g0 if g1 > g0 else s0), max(s1, g1)):
@@ -229,8 +233,9 @@ def _count(images, c0, c1, s0, s1, goal, table, counts):
                 if in_goal and _is(h, s, v, table, 2):
                     counts[i, 3] += 1
 
+
 def matching_sim(camera, scenario) -> ClassifierConfig:
-    """The classifier for the sim's cameras (a shepherd_sim CameraConfig) in `scenario`.
+    """Return the classifier for the sim's cameras (a shepherd_sim CameraConfig) in `scenario`.
 
     The cone is the sensor's (world.sensor_half_angle), the rows are the camera's scene and
     goal rows, the colour classes are hue +- 20 deg around the camera's colours.
@@ -248,4 +253,3 @@ def matching_sim(camera, scenario) -> ClassifierConfig:
         scene_rows=(camera.goal_rows / height, 1.0),
         goal_rows=(0.0, camera.goal_rows / height) if camera.goal_rows else (),
         sensor_states=scenario.sensor_states, **classes)
-

@@ -63,7 +63,7 @@ class CameraConfig:
         return self.goal_rows + self.rows
 
     def field_of_view(self, world) -> float:
-        """The fov in rad, the default (0) resolved against a WorldConfig."""
+        """Return the fov in rad, the default (0) resolved against a WorldConfig."""
         return self.fov if self.fov > 0 else self.width * 2.0 * world.sensor_half_angle
 
 
@@ -164,6 +164,8 @@ class Camera:
         self._palette = cfg.palette()
         self._order = list(ENCODINGS[cfg.encoding])
         self._kinds = np.zeros((self.m, 2, cfg.width), np.uint8)
+        n = scenario.n_agents   # compile (or load) the renderer now, not in the first tick
+        self.kinds(np.zeros((n, 2)), np.tile([1.0, 0.0], (n, 1)), (0.0, 0.0))
 
     def kinds(self, pos, cs, goal) -> np.ndarray:
         """(m, 2, width) object kinds: row 0 the goal detector, row 1 the scene."""

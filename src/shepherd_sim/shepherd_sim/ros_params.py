@@ -48,7 +48,7 @@ class SimNodeConfig:
     frame_id: str = param('world', '', 'frame of poses and markers')
     clock_topic: str = param('/clock', '', "topic of the simulated clock; '' = do not publish "
                              '(read at reset)')
-    sensing: str = param('direct', '', 'direct: publish each shepherd\'s line_of_sight reading; '
+    sensing: str = param('direct', '', "direct: publish each shepherd's line_of_sight reading; "
                          'camera: publish its camera/image_raw image instead (read at reset)',
                          choices=('direct', 'camera'))
     camera: CameraConfig = field(default_factory=CameraConfig)

@@ -5,8 +5,9 @@ advances the world once all m answers for tick k have arrived on `shepherd_<i>/w
 (mode `lockstep`; on `timeout` the missing robots keep their last command or stop), or on a
 wall timer with whatever commands came in (mode `realtime`). With `sensing: camera` it
 publishes each shepherd's camera image on `shepherd_<i>/camera/image_raw` instead of the
-reading (`shepherd_sim.camera`); a `line_of_sight_node` per robot turns it into the reading. It runs only when asked to: the
-`simulate_steps` action, the `step_world` service, `pause` with data=false, or `autostart`.
+reading (`shepherd_sim.camera`); a `line_of_sight_node` per robot turns it into the reading.
+It runs only when asked to: the `simulate_steps` action, the `step_world` service, `pause`
+with data=false, or `autostart`.
 Parameters: `shepherd_sim.ros_params`; messages: `shepherd_sim.conversions`.
 """
 from __future__ import annotations

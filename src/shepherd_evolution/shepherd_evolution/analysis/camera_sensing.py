@@ -1,4 +1,4 @@
-"""Camera sensing against direct sensing, in-process: does pixel discretisation matter?
+"""Camera sensing against direct sensing, in-process: what pixel discretisation changes.
 
 A camera trial is the in-process loop of `World.run` with the reading of each shepherd taken
 from its rendered camera image (`shepherd_sim.camera`) by the robot-side classifier
@@ -14,8 +14,8 @@ the same seeds and reports success, the paired difference and how often the read
 from __future__ import annotations
 
 import argparse
-import csv
 from concurrent.futures import ProcessPoolExecutor
+import csv
 import json
 import math
 from pathlib import Path
@@ -34,7 +34,7 @@ CAMERAS = {
 
 
 def cone_crop(width: int, fov: float, half_angle: float) -> dict:
-    """CameraConfig keywords of the columns of a camera that lie in the cone.
+    """Return the CameraConfig keywords of the columns of a camera that lie in the cone.
 
     The other columns never change a reading, so rendering only these is the same trial,
     faster: k columns of the same angular width fov / width, centred on the heading.
@@ -43,6 +43,7 @@ def cone_crop(width: int, fov: float, half_angle: float) -> dict:
     angles = ((width - 1) / 2.0 - np.arange(width)) * step
     k = int(np.count_nonzero(np.abs(angles) <= half_angle)) or 1
     return {'width': k, 'fov': k * step}
+
 
 def camera_trial(scenario, seed: int, controller, camera_config, classifier_config=None):
     """Run one camera-sensing trial: (TrialOutcome, ticks whose reading equals the direct one)."""
