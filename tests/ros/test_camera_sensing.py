@@ -37,6 +37,22 @@ def test_camera_trial_is_bit_identical_to_direct_sensing(make_graph, ref, proces
     assert sorted(g.client.states) == list(range(scenario.ticks + 1))
     for tick, msg in g.client.states.items():
         ref.state_equal(msg, *states_ref[tick])
+    if processes == 'container':
+        _switch_to_direct_sensing(g, outcome)
+
+
+def _switch_to_direct_sensing(g, outcome):
+    """sensing: direct at the next reset: readings instead of images, the same trial."""
+    from shepherd_evolution.bringup import topic
+    assert all(r.successful for r in g.client.set_parameters('sim_node', {'sensing': 'direct'}))
+    assert g.client.reset(g.seed).success
+    node = g.client.node
+    image, reading = (topic(g.namespace, f'shepherd_0/{t}')
+                      for t in ('camera/image_raw', 'line_of_sight'))
+    g.client.spin_until(lambda: node.count_publishers(image) == 0
+                        and node.count_publishers(reading) == 2, 30.0, 'direct sensing')
+    result = g.client.simulate(0)   # the idle line_of_sight_nodes publish nothing
+    assert result.success and result.trial.fitness == outcome.fitness
 
 
 class _Probe:
