@@ -65,14 +65,11 @@ def camera_trial(scenario, seed: int, controller, camera_config, classifier_conf
 
 def _one(job):
     scenario, seed, controller, camera = job
+    from shepherd_sim.camera import CameraConfig
     _, width, fov = CAMERAS[camera]
     camera_kw = {} if width is None else cone_crop(width, fov, scenario.world.sensor_half_angle)
-    from shepherd_sim.camera import CameraConfig
-    from shepherd_sim.controller_table import as_table
-    from shepherd_sim.world import World
-    direct = World(scenario, seed).run(as_table(controller, scenario.sensor_states))
     outcome, agree = camera_trial(scenario, seed, controller, CameraConfig(**camera_kw))
-    return direct.success, outcome.success, agree
+    return outcome.success, agree
 
 
 def sign_test(better: int, worse: int) -> float:
@@ -99,8 +96,11 @@ def compare(camera: str, trials: int, seed: int = 0, jobs: int = 1, scenario=Non
             rows = list(pool.map(_one, jobs_list))
     else:
         rows = [_one(j) for j in jobs_list]
-    direct = np.array([r[0] for r in rows])
-    cam = np.array([r[1] for r in rows])
+    # direct sensing: the fast engine, bit-identical to World.run (docs/MODEL.md)
+    from shepherd_sim.engines import make_engine
+    direct = make_engine('fast', jobs).run(scenario, controller, np.array(seeds)).success
+    cam = np.array([r[0] for r in rows])
+    rows = [(d, c, a) for d, (c, a) in zip(direct.tolist(), rows)]
     diff = cam - direct
     sd = float(diff.std(ddof=1)) if trials > 1 else 0.0
     half = 1.96 * sd / math.sqrt(trials) if trials > 1 else math.inf
