@@ -153,3 +153,21 @@ def test_watchdog_stops_the_robot_when_images_stop(robot):
     assert (stop.linear.x, stop.linear.y, stop.angular.z) == (0.0, 0.0, 0.0)
     assert 'stopping the robot' in graph.children['los'].log_path.read_text()
     assert probe.readings == []      # no image, no reading
+
+
+def test_shepherd_run_with_camera_sensing_reproduces_the_direct_trial(ros_env, ref):
+    import os
+    import subprocess
+    done = subprocess.run(
+        ['shepherd', 'run', '--sensing', 'camera', '--shepherds', '3', '--sheep', '5',
+         '--duration', '10', '--seed', '4', '--namespace', f'runcam_{os.getpid()}'],
+        env=ros_env.env, capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stderr
+    assert 'camera sensing' in done.stdout
+    _, outcome, _ = ref.trial(ScenarioConfig(n_shepherds=3, n_sheep=5, duration=10.0), 4)
+    assert f'fitness F = {outcome.fitness:.6g} ' in done.stdout
+    assert 'missed deadlines 0' in done.stdout
+    done = subprocess.run(['shepherd', 'run', '--sensing', 'camera', '--noise', '0.1'],
+                          env=ros_env.env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and done.stderr.count('\n') == 1
+    assert done.stderr.startswith('shepherd run: --noise 0.1: camera images are noise-free')
