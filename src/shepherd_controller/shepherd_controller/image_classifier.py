@@ -33,6 +33,7 @@ CHANNELS = {'rgb8': (3, (0, 1, 2)), 'bgr8': (3, (2, 1, 0)), 'rgba8': (4, (0, 1, 
             'bgra8': (4, (2, 1, 0))}
 CLASSES = ('shepherd', 'sheep', 'goal')          # the tie order of the pixel vote
 READING_OF = {'shepherd': paper.SHEPHERD, 'sheep': paper.SHEEP, 'goal': paper.GOAL}
+_VOTE_READING = np.array([READING_OF[n] for n in CLASSES] + [paper.NOTHING])
 
 
 class ImageError(ValueError):
@@ -166,10 +167,11 @@ class Classifier:
         counts = np.zeros((images.shape[0], 4), np.int64)
         _count(np.ascontiguousarray(images), c0, c1, scene[0], scene[1],
                goal if goal is not None else (0, 0), self._table, counts)
-        seen = counts[:, :3] >= cfg.min_pixels                   # (k, 3) in CLASSES order
-        vote = np.argmax(np.where(seen, counts[:, :3], -1), axis=1)   # ties: first in CLASSES
-        kind = np.where(seen.any(axis=1), np.array([READING_OF[n] for n in CLASSES])[vote],
-                        paper.NOTHING)
+        # classes with fewer than min_pixels drop out (-1); ties go to the first in CLASSES;
+        # column 3 (0 votes) is NOTHING, which wins only when no class is seen
+        votes = np.where(counts >= cfg.min_pixels, counts, -1)
+        votes[:, 3] = 0
+        kind = _VOTE_READING[np.argmax(votes, axis=1)]
         if cfg.sensor_states == 4:
             return kind
         agent = np.where(kind == paper.GOAL, paper.NOTHING, kind)

@@ -161,29 +161,29 @@ class Camera:
         self._goal_r = scenario.goal_radius
         self._surface = int(w.sensor_depth == 'surface')
         self._goal_ties = scenario.sensor_states == 6   # Eq. 8 hides an agent level with the goal
-        self._palette = cfg.palette()
-        self._order = list(ENCODINGS[cfg.encoding])
+        palette = cfg.palette()
+        if len(ENCODINGS[cfg.encoding]) == 4:
+            palette = np.concatenate([palette, np.full((4, 1), 255, np.uint8)], axis=1)
+        self._pixels = np.ascontiguousarray(palette[:, list(ENCODINGS[cfg.encoding])])
+        self._repeats = np.array([cfg.goal_rows, cfg.rows])
         self._kinds = np.zeros((self.m, 2, cfg.width), np.uint8)
         n = scenario.n_agents   # compile (or load) the renderer now, not in the first tick
         self.kinds(np.zeros((n, 2)), np.tile([1.0, 0.0], (n, 1)), (0.0, 0.0))
 
     def kinds(self, pos, cs, goal) -> np.ndarray:
         """(m, 2, width) object kinds: row 0 the goal detector, row 1 the scene."""
+        return self._draw(pos, cs, goal).copy()
+
+    def _draw(self, pos, cs, goal) -> np.ndarray:
         _render(np.ascontiguousarray(pos, np.float64), np.ascontiguousarray(cs, np.float64),
                 self.m, self._r, float(goal[0]), float(goal[1]), self._goal_r, self._offset,
                 self._cos, self._sin, self._half, self._tan, self._surface, self._goal_ties,
                 self._kinds)
-        return self._kinds.copy()
+        return self._kinds
 
     def render(self, pos, cs, goal) -> np.ndarray:
         """(m, height, width, channels) uint8 images in the configured encoding."""
-        kinds = self.kinds(pos, cs, goal)
-        cfg = self.config
-        rows = np.repeat(kinds, [cfg.goal_rows, cfg.rows], axis=1)
-        palette = self._palette
-        if len(self._order) == 4:
-            palette = np.concatenate([palette, np.full((4, 1), 255, np.uint8)], axis=1)
-        return palette[:, self._order][rows]
+        return self._pixels[np.repeat(self._draw(pos, cs, goal), self._repeats, axis=1)]
 
     def render_world(self, world) -> np.ndarray:
         """Render the images of a `shepherd_sim.world.World` at its current tick."""
