@@ -9,7 +9,8 @@ def test_core_runs_with_rclpy_and_messages_blocked():
         import sys
         class Block:
             def find_spec(self, name, path=None, target=None):
-                if name.split('.')[0] in ('rclpy', 'shepherd_msgs', 'std_msgs', 'geometry_msgs'):
+                if name.split('.')[0] in ('rclpy', 'shepherd_msgs', 'std_msgs', 'geometry_msgs',
+                                          'sensor_msgs'):
                     raise ImportError('blocked: ' + name)
         sys.meta_path.insert(0, Block())
         from shepherd_sim.config import ScenarioConfig
@@ -19,9 +20,13 @@ def test_core_runs_with_rclpy_and_messages_blocked():
         from shepherd_controller.presets import load_controller
         from shepherd_evolution.evolve import evolve_run
         from shepherd_evolution.evaluation import EngineEvaluator
+        from shepherd_evolution.analysis.camera_sensing import camera_trial
+        from shepherd_sim.camera import CameraConfig
         scn = ScenarioConfig(n_shepherds=2, n_sheep=2, duration=1.0)
         r = make_engine('fast').run(scn, load_controller('table1'), [1, 2])
         assert len(r.fitness) == 2
+        outcome, agreement = camera_trial(scn, 1, load_controller('table1'), CameraConfig())
+        assert outcome.fitness == r.fitness[0] and agreement == 1.0
         print('ok')
     """)
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)

@@ -20,6 +20,7 @@ from geometry_msgs.msg import Point, Pose, PoseArray
 import numpy as np
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image
 from shepherd_msgs.msg import LineOfSight, TrialResult, WorldState
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
@@ -90,7 +91,6 @@ def line_of_sight_msg(tick: int, reading: int, stamp: Time) -> LineOfSight:
 
 def image_msg(pixels: np.ndarray, encoding: str, stamp: Time, frame_id: str):
     """Build a sensor_msgs/Image from (height, width, channels) uint8 pixels."""
-    from sensor_msgs.msg import Image
     msg = Image()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id

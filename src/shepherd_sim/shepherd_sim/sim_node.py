@@ -26,6 +26,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import Image
 from shepherd_msgs.action import SimulateSteps
 from shepherd_msgs.msg import LineOfSight, TrialResult, WheelCommand, WorldState
 from shepherd_msgs.srv import ResetWorld, StepWorld
@@ -131,7 +132,6 @@ class SimNode(Node):
             self.destroy_subscription(sub)
         for i in range(len(self._robots), m):
             if self._sensing == 'camera':
-                from sensor_msgs.msg import Image
                 pub = self.create_publisher(Image, conv.robot_topic(i, conv.CAMERA_IMAGE),
                                             conv.LOCKSTEP_QOS)
             else:
