@@ -12,6 +12,7 @@ from shepherd_sim.world import World
 
 TIMEOUT = 0.05  # s, lockstep deadline where only the test's own commands are late
 LIVE_TIMEOUT = 0.2  # s, deadline with live controllers: ample on two busy cores
+LOST_AFTER = 1.0  # s without a command before a robot counts as lost (default 5 s)
 
 
 def _pose(msg, i):
@@ -21,17 +22,20 @@ def _pose(msg, i):
 
 def test_killed_controller_missed_deadlines_then_restart_resumes(make_graph):
     g = make_graph(shepherds=3, sheep=5, duration=30.0, seed=2, processes='separate',
-                   sim_params={'timeout': LIVE_TIMEOUT}, keep=lambda tick: True, tag='kill')
+                   sim_params={'timeout': LIVE_TIMEOUT, 'lost_after': LOST_AFTER},
+                   keep=lambda tick: True, tag='kill')
     c = g.client
     assert c.reset(g.seed).success
     first = c.simulate(40)
     assert (first.tick, first.trial.missed_deadlines) == (40, 0)
 
     g.graph.kill('shepherd_1')                         # a crash, not a clean exit
+    t0 = time.monotonic()
     held = c.simulate(5)                               # on_missing = hold (the default)
     assert held.success and held.tick == 45
+    assert time.monotonic() - t0 >= LOST_AFTER         # waited before declaring it lost
     assert held.trial.missed_deadlines == 5            # every tick, each counted once
-    assert 'shepherd_1' in held.trial.missing_robots
+    assert list(held.trial.missing_robots) == ['shepherd_1']
     moved = _pose(c.states[40], 1), _pose(c.states[45], 1)
     assert moved[0][1] != moved[1][1]                  # kept turning on its last command
 
@@ -61,7 +65,7 @@ def test_killed_controller_missed_deadlines_then_restart_resumes(make_graph):
 def test_bad_commands_are_clipped_or_dropped_never_crash(make_graph, ros_env):
     """The test is the controller: NaN, inf, out-of-range, stale and future-tick commands."""
     g = make_graph(shepherds=2, sheep=3, duration=5.0, seed=4, controllers=False,
-                   sim_params={'timeout': TIMEOUT}, tag='bad')
+                   sim_params={'timeout': TIMEOUT, 'lost_after': TIMEOUT}, tag='bad')
     c = g.client
     node = c.node
     pubs = [node.create_publisher(WheelCommand, conv.robot_topic(i, conv.WHEEL_CMD),
@@ -103,7 +107,8 @@ def test_bad_commands_are_clipped_or_dropped_never_crash(make_graph, ros_env):
                  'shepherd_1, tick 1: wheel command (5.0, -7.0) outside [-1, 1] clipped to '
                  '(1.0, -1.0)',
                  'shepherd_1: wheel command for tick 1 dropped (current tick 2)',
-                 'tick 1: no command from shepherd_0 in time; held their last command'):
+                 'tick 1: no command from shepherd_0 for 0.05 s (lost_after): declared lost',
+                 'tick 1: no command from lost shepherd_0; held their last command'):
         assert text in log
 
 

@@ -63,6 +63,7 @@ def test_bad_parameters_at_start_and_at_run_time(make_graph, ros_env):
     c = g.client
     for values, reason in (({'timeout': -1.0}, 'timeout=-1.0 must be > 0'),
                            ({'n_sheep': 0}, 'n_sheep=0 must be >= 1'),
+                           ({'lost_after': 0.0}, 'lost_after=0.0 must be > 0'),
                            ({'on_missing': 'panic'}, "on_missing='panic' is not allowed"),
                            ({'duration': 'long'}, "duration='long' must be a number")):
         result, = c.set_parameters('sim_node', values)

@@ -28,15 +28,18 @@ class SimNodeConfig:
     engine: str = param('fast', '', 'physics engine of the world (read at reset)',
                         choices=('fast', 'pymunk'))
     mode: str = param('lockstep', '', 'lockstep: tick k advances when all m commands for tick k '
-                      'arrived (or on timeout); realtime: a wall timer steps with the latest '
-                      'commands (read at reset)', choices=('lockstep', 'realtime'))
+                      'arrived (or the missing robots are lost); realtime: a wall timer steps '
+                      'with the latest commands (read at reset)', choices=('lockstep', 'realtime'))
     seed: int = param(0, '', 'seed of the trial built at start-up (reset_world sets it)',
                       lo=0, hi=2 ** 63 - 1)
-    timeout: float = param(0.5, 's', 'lockstep: wall-clock deadline for the commands of a tick',
-                           lo=0, lo_open=True)
-    on_missing: str = param('hold', '', 'a shepherd without a command for the tick: hold = '
-                            'reuse its last command, stop = zero wheel speeds',
-                            choices=('hold', 'stop'))
+    timeout: float = param(0.5, 's', 'lockstep: after this wall-clock time without all commands '
+                           'of a tick the sim warns and keeps waiting; a lost shepherd is waited '
+                           'for this long only', lo=0, lo_open=True)
+    lost_after: float = param(5.0, 's', 'lockstep: a shepherd without a command for this long is '
+                              'declared lost; only then on_missing applies and a missed deadline '
+                              'is counted', lo=0, lo_open=True)
+    on_missing: str = param('hold', '', 'a lost shepherd: hold = reuse its last command, stop = '
+                            'zero wheel speeds', choices=('hold', 'stop'))
     real_time_factor: float = param(1.0, '1', 'realtime: simulated seconds per wall-clock second',
                                     lo=0, lo_open=True)
     autostart: bool = param(False, '', 'run the trial to its end on start-up and after every '

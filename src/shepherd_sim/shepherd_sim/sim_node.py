@@ -2,8 +2,9 @@
 
 Each tick k the node publishes every shepherd's reading on `shepherd_<i>/line_of_sight` and
 advances the world once all m answers for tick k have arrived on `shepherd_<i>/wheel_cmd`
-(mode `lockstep`; on `timeout` the missing robots keep their last command or stop), or on a
-wall timer with whatever commands came in (mode `realtime`). With `sensing: camera` it
+(mode `lockstep`: it waits for every answer, warns after `timeout`, and only after
+`lost_after` declares the silent robots lost, which then keep their last command or stop), or
+on a wall timer with whatever commands came in (mode `realtime`). With `sensing: camera` it
 publishes each shepherd's camera image on `shepherd_<i>/camera/image_raw` instead of the
 reading (`shepherd_sim.camera`); a `line_of_sight_node` per robot turns it into the reading.
 It runs only when asked to: the `simulate_steps` action, the `step_world` service, `pause`
@@ -106,7 +107,8 @@ class SimNode(Node):
         self._got = [False] * m      # a command for this tick arrived (lockstep: tick == k)
         self._n_got = 0
         self._waiting = False        # readings of this tick are out, answers awaited
-        self._deadline = 0.0
+        self._tick_start = 0.0       # monotonic time the readings of this tick went out
+        self._lost = set()           # shepherds declared lost: waited for `timeout` only
         self._missed = 0
         self._missing = set()
         self._kinds = conv.agent_kinds(m, world.n_sheep)
@@ -212,7 +214,7 @@ class SimNode(Node):
             for (pub, _), reading in zip(self._robots, self._readings.tolist()):
                 pub.publish(conv.line_of_sight_msg(w.tick, reading, stamp))
         self._waiting = True
-        self._deadline = time.monotonic() + self._settings.timeout
+        self._tick_start = time.monotonic()
         if self._mode == 'lockstep' and self._n_got == len(self._robots):
             self._advance()  # every answer was already in (sent while the world was idle)
 
@@ -233,6 +235,9 @@ class SimNode(Node):
                 return
         self._cmd[i, 0] = left
         self._cmd[i, 1] = right
+        if i in self._lost:
+            self._lost.discard(i)
+            self.get_logger().info(f'{conv.robot_name(i)} answers again (tick {w.tick})')
         if not self._got[i]:
             self._got[i] = True
             self._n_got += 1
@@ -257,8 +262,35 @@ class SimNode(Node):
                     f'(discovery_timeout {self._settings.discovery_timeout} s)')
             run.started = True
             self._begin_tick()
-        elif self._waiting and self._mode == 'lockstep' and time.monotonic() >= self._deadline:
-            self._advance()
+        elif self._waiting and self._mode == 'lockstep':
+            self._check_deadline()
+
+    def _check_deadline(self):
+        """Lockstep: wait for every answer; declare robots lost only after `lost_after`.
+
+        A robot that answered the earlier ticks is waited for up to `lost_after` s (with a
+        warning after `timeout`); a robot already lost only `timeout` s, until it answers
+        again. The tick advances when nobody is waited for any more.
+        """
+        s = self._settings
+        elapsed = time.monotonic() - self._tick_start
+        missing = [i for i, got in enumerate(self._got) if not got]
+        pending = [i for i in missing if i not in self._lost]
+        if pending and elapsed >= s.lost_after:
+            self._lost.update(pending)
+            self.get_logger().warning(
+                f'tick {self._world.tick}: no command from '
+                f'{", ".join(conv.robot_name(i) for i in pending)} for {s.lost_after:g} s '
+                '(lost_after): declared lost')
+        elif pending:
+            if elapsed >= s.timeout:
+                self._warn('waiting', f'tick {self._world.tick}: waiting for '
+                           f'{", ".join(conv.robot_name(i) for i in pending)} '
+                           f'({elapsed:.1f} s; declared lost after {s.lost_after:g} s)')
+            return
+        elif elapsed < s.timeout:
+            return
+        self._advance()
 
     def _on_stepper(self):
         if self._run is not None and self._waiting and self._mode == 'realtime':
@@ -276,7 +308,7 @@ class SimNode(Node):
                 self._cmd[missing] = 0.0
             action = 'held their last command' if self._settings.on_missing == 'hold' \
                 else 'stopped'
-            self._warn('missed', f'tick {w.tick}: no command from {", ".join(names)} in time; '
+            self._warn('missed', f'tick {w.tick}: no command from lost {", ".join(names)}; '
                        f'{action} ({self._missed} missed deadlines so far)')
         w.step(self._cmd)
         self._got = [False] * len(self._robots)
