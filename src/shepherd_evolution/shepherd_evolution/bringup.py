@@ -316,7 +316,7 @@ class SimClient:
         self._seen = set()  # ticks of the world_state messages since the last reset
         self.results = []
         self._state_sub = self.node.create_subscription(WorldState, 'world_state',
-                                                        self._on_state, conv.STATE_QOS)
+                                                        self._on_state, conv.STATE_LIVE_QOS)
         self.node.create_subscription(TrialResult, 'trial_result', self.results.append,
                                       conv.LATCHED_QOS)
         self._reset = self.node.create_client(ResetWorld, 'reset_world')
@@ -394,10 +394,32 @@ class SimClient:
                     or self.node.count_subscribers(
                         topic(self.namespace, robot_topic(i, LINE_OF_SIGHT))) == 0):
                 out.append(f'controller {i}')
-        if recorder and not any(info.node_name == RECORDER_NODE for info in
-                                self.node.get_subscriptions_info_by_topic(
-                                    topic(self.namespace, 'world_state'))):
-            out.append('recorder')
+        if recorder:
+            out += [f'recorder on {name}' for name in self.unrecorded(shepherds)]
+        return out
+
+    def unrecorded(self, shepherds: int, clock_topic: str = '/clock') -> list[str]:
+        """List the trial's topics the recorder has no subscription on with the publishers' QoS.
+
+        Reliable, and transient local where the publishers offer it: then it also gets what
+        was published before its subscription matched (their history).
+        """
+        from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+        from .recording.completeness import expected_counts
+        out = []
+        for name in expected_counts(self.namespace, shepherds, 0, clock_topic=clock_topic,
+                                    publish_every=1):
+            pubs = self.node.get_publishers_info_by_topic(name)
+            subs = [i.qos_profile for i in self.node.get_subscriptions_info_by_topic(name)
+                    if i.node_name == RECORDER_NODE]
+            latched = bool(pubs) and all(
+                i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in pubs)
+            if not pubs or not any(
+                    q.reliability == ReliabilityPolicy.RELIABLE
+                    and (q.durability == DurabilityPolicy.TRANSIENT_LOCAL) == latched
+                    for q in subs):
+                out.append(name)
         return out
 
     def wait_ready(self, shepherds: int, timeout: float = 60.0, recorder: bool = False,

@@ -36,18 +36,22 @@ LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # world_state: every tick; a deep queue so that a subscriber or recorder lagging by up to 1000
-# ticks (a busy machine, a slow Python callback) loses nothing.
+# ticks (a busy machine, a slow Python callback) loses nothing, and transient local so that a
+# recorder whose subscription the sim matches late still gets the ticks before (the history).
 STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                        reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# A subscriber that wants only what is published from now on (the trial client).
+STATE_LIVE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                            reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.VOLATILE)
 # trial_result: latched, a late subscriber still gets the last trial's outcome.
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Visualisation (poses, markers) and /clock; depth 1000 as LOCKSTEP_QOS, for recorders.
-VIZ_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.VOLATILE)
+# Visualisation (poses, markers) and /clock: as STATE_QOS, for recorders. Volatile subscribers
+# (RViz, a /clock subscriber's best-effort depth-1 profile) match it and get no history.
+VIZ_QOS = STATE_QOS
 
 GREEN = (0.1, 0.7, 0.2)
 RED = (0.85, 0.15, 0.1)

@@ -1,8 +1,11 @@
 """`shepherd record FILE.mcap`: record a live ROS 2 graph to a rosbag2-compatible MCAP.
 
-Every visible topic (or those given by --topics) is subscribed with its discovered type as
-soon as it appears. Ctrl-C, SIGTERM, --duration or --stop-on end the recording and the file
-is finished properly; even a kill -9 leaves all but the last second recoverable.
+Every visible topic (or those given by --topics) is subscribed with its discovered type and
+its publishers' QoS as soon as a publisher appears. Ctrl-C, SIGTERM, --duration or --stop-on
+end the recording and the file is finished properly; even a kill -9 leaves all but the last
+second recoverable. When a `shepherd_msgs/TrialResult` ends the recording (--stop-on
+trial_result), the counts of the trial's per-tick topics are checked against the trial's
+ticks and shepherds; an incomplete recording says so on stderr and exits with status 1.
 """
 from __future__ import annotations
 
@@ -99,4 +102,29 @@ def run(args) -> int:
                   f'{args.file} ({size / 1024:.1f} KiB)', file=sys.stderr, flush=True)
         if context.ok():
             rclpy.shutdown(context=context)
+    return _check_trial(recorder)
+
+
+def _check_trial(recorder) -> int:
+    """Compare a recording ended by a TrialResult with the trial; 1 if it is incomplete."""
+    from ..recording import completeness
+    from ..recording.bag import deserialize
+    stop = recorder.stop_message if recorder is not None else None
+    if stop is None or not stop.msgtype.endswith('/TrialResult'):
+        return 0
+    trial = deserialize(stop)
+    if trial.ticks == 0:  # no trial ran: nothing to compare with
+        return 0
+    namespace = stop.topic.rstrip('/').rsplit('/', 1)[0]
+    counts = recorder.counts()
+    expected = completeness.expected_counts(
+        namespace, trial.n_shepherds, trial.ticks,
+        clock_topic='/clock' if '/clock' in counts else '')
+    short = completeness.shortfalls(counts, expected)
+    if short:
+        print(f'shepherd record: incomplete recording of the {trial.ticks}-tick trial: '
+              f'{completeness.describe(short)}', file=sys.stderr, flush=True)
+        return 1
+    print(f'shepherd record: every message of the {trial.ticks}-tick trial recorded',
+          file=sys.stderr, flush=True)
     return 0

@@ -38,8 +38,11 @@ def add_arguments(parser):
                         'and a line_of_sight_node per shepherd classifies them (default: '
                         'direct)')
     g.add_argument('--timeout', type=float, default=None, metavar='S',
-                   help='lockstep deadline for the commands of a tick, wall-clock s '
+                   help='lockstep: warn after S wall-clock s without every command of a tick '
                         "(default: the sim node's, 0.5)")
+    g.add_argument('--lost-after', type=float, default=None, metavar='S',
+                   help='lockstep: declare a shepherd lost after S s without its command; only '
+                        "then is a deadline missed (default: the sim node's, 5)")
     g.add_argument('--namespace', default='', metavar='NS',
                    help='namespace of the sim node (default: the root)')
     g.add_argument('--domain-id', type=int, default=None, metavar='N',
@@ -62,6 +65,8 @@ def add_arguments(parser):
 def _check(args):
     if args.timeout is not None and not args.timeout > 0:
         raise ConfigError(f'--timeout {args.timeout} must be > 0')
+    if args.lost_after is not None and not args.lost_after > 0:
+        raise ConfigError(f'--lost-after {args.lost_after} must be > 0')
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         raise ConfigError(f'--domain-id {args.domain_id} must be in 0..232')
     if args.seed < 0:
@@ -85,8 +90,6 @@ def run(args) -> int:
     from shepherd_controller.presets import load_controller
     from shepherd_sim import ros_params
 
-    from .. import bringup
-
     controller = load_controller(args.controller)
     scenario = scenario_from_args(args, controller.sensor_states)
     camera = args.sensing == 'camera'
@@ -96,10 +99,9 @@ def run(args) -> int:
     settings = ros_params.SimNodeConfig(engine=args.engine, seed=args.seed, mode='lockstep',
                                         autostart=False, sensing=args.sensing,
                                         **({} if args.timeout is None
-                                           else {'timeout': args.timeout}))
-    env = dict(os.environ)
-    if args.domain_id is not None:
-        env['ROS_DOMAIN_ID'] = str(args.domain_id)
+                                           else {'timeout': args.timeout}),
+                                        **({} if args.lost_after is None
+                                           else {'lost_after': args.lost_after}))
     m = scenario.n_shepherds
     print(f'shepherd run: {m} shepherds, {scenario.n_sheep} sheep, controller '
           f'{controller.name or args.controller}, seed {args.seed}, {scenario.ticks} ticks '
@@ -108,6 +110,29 @@ def run(args) -> int:
           f'{"one container" if args.processes == "container" else f"{m} processes"}',
           flush=True)
 
+    try:
+        result, seconds, states = _run_graph(args, scenario, settings, m)
+    except ShepherdError as exc:
+        if not args.record:
+            raise
+        raise ShepherdError(f'{exc}; {_salvage(args.record)}') from None
+    _report(result, seconds)
+    if args.snapshot:
+        _snapshot(args.snapshot, states, scenario, args.seed, result)
+    if args.record:
+        _check_recording(args.record, args.namespace, result.trial, settings)
+        print(f'recorded: {args.record}')
+    return 0
+
+
+def _run_graph(args, scenario, settings, m):
+    """Bring the graph up, run the trial, stop every node: (result, seconds, states)."""
+    from shepherd_sim import ros_params
+
+    from .. import bringup
+    env = dict(os.environ)
+    if args.domain_id is not None:
+        env['ROS_DOMAIN_ID'] = str(args.domain_id)
     with bringup.exit_on_signals(), tempfile.TemporaryDirectory(prefix='shepherd-run-') as tmp, \
             bringup.Bringup(env, log_dir=args.log_dir, echo=args.verbose) as graph:
         params_file = Path(tmp) / 'sim.yaml'
@@ -135,12 +160,35 @@ def run(args) -> int:
                 _finish_recording(graph)
         finally:
             client.close()
-    _report(result, seconds)
-    if args.snapshot:
-        _snapshot(args.snapshot, client.states, scenario, args.seed, result)
-    if args.record:
-        print(f'recorded: {args.record}')
-    return 0
+    return result, seconds, client.states
+
+
+def _salvage(path) -> str:
+    """Make what a failed run recorded readable; say what the bag holds (one phrase)."""
+    from ..recording.bag import bag_info, BagError, recover
+    if not Path(path).is_file():
+        return f'nothing was recorded to {path}'
+    try:
+        kept = recover(path)
+        count = bag_info(path).message_count if kept < 0 else kept
+    except BagError as exc:
+        return f'nothing readable was recorded ({exc})'
+    return f'{path} holds the {count} messages recorded until then'
+
+
+def _check_recording(path, namespace, trial, settings):
+    """Raise ShepherdError naming every topic of which the bag holds less than the trial."""
+    from ..bringup import absolute
+    from ..recording import completeness
+    from ..recording.bag import bag_info
+    counts = {t: info.count for t, info in bag_info(path).topics.items()}
+    expected = completeness.expected_counts(absolute(namespace), trial.n_shepherds, trial.ticks,
+                                            clock_topic=settings.clock_topic,
+                                            publish_every=settings.publish_every)
+    short = completeness.shortfalls(counts, expected)
+    if short:
+        raise ShepherdError(f'the recording {path} is incomplete (recorded of expected '
+                            f'messages): {completeness.describe(short)}')
 
 
 def _sensing_params(settings, scenario) -> dict:
@@ -186,7 +234,7 @@ def _finish_recording(graph, timeout=10.0):
         time.sleep(0.05)
     if child.alive():
         graph.stop('recorder')
-    if child.popen.returncode:
+    if child.popen.returncode not in (0, 1):  # 1: incomplete, which _check_recording details
         raise ShepherdError(f'shepherd record failed (exit {child.popen.returncode}): '
                             f'{child.tail()}')
 

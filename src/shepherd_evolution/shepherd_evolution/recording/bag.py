@@ -264,18 +264,24 @@ class BagWriter:
     def __exit__(self, *exc):
         self.close()
 
-    def add_topic(self, topic: str, msgtype: str, qos: list[dict] | None = None) -> None:
-        """Register a topic of a type; `qos` is the publishers' offered profiles (dicts)."""
+    def add_topic(self, topic: str, msgtype: str, qos: list[dict] | None = None, *,
+                  definition: bytes | None = None, hash_string: str | None = None) -> None:
+        """Register a topic of a type; `qos` is the publishers' offered profiles (dicts).
+
+        `definition` (ros2msg text) and `hash_string` (RIHS01) default to the installed type's.
+        """
         msgtype = normalize_type(msgtype)
         with self._lock:
             if topic in self._channels:
                 return
             if msgtype not in self._schemas:
-                data = message_definition(msgtype).encode()
+                data = message_definition(msgtype).encode() if definition is None \
+                    else bytes(definition)
                 self._schemas[msgtype] = self._writer.register_schema(
                     name=msgtype, encoding=SCHEMA_ENCODING, data=data)
             profiles = list(qos) if qos else [dict(DEFAULT_QOS)]
-            info = TopicInfo(topic, msgtype, 0, profiles, type_hash(msgtype))
+            info = TopicInfo(topic, msgtype, 0, profiles,
+                             type_hash(msgtype) if hash_string is None else hash_string)
             self._channels[topic] = self._writer.register_channel(
                 topic=topic, message_encoding=MESSAGE_ENCODING,
                 schema_id=self._schemas[msgtype],
@@ -496,6 +502,39 @@ def bag_info(path) -> BagInfo:
                    profile, _parse_serialized(metadata, yaml))
 
 
+def recover(path) -> int:
+    """Rewrite a bag without summary (its writer was killed) as a complete file.
+
+    Keeps every message of the finished chunks, with its topic, type, definition and QoS, so
+    that every MCAP and rosbag2 reader opens it. Returns the number of messages kept; a
+    complete bag is left alone (returns -1).
+    """
+    from mcap.records import Channel, Message, Schema
+    p = _open(path)
+    if _is_complete(p):
+        return -1
+    tmp = p.with_name(p.name + '.recovering')
+    schemas, channels, kept = {}, {}, 0
+    with BagWriter(tmp) as out:
+        for rec in _records(p):
+            if isinstance(rec, Schema):
+                schemas[rec.id] = rec
+            elif isinstance(rec, Channel):
+                s = schemas.get(rec.schema_id)
+                if s is None:
+                    continue
+                channels[rec.id] = rec.topic
+                out.add_topic(rec.topic, s.name, _qos_from_metadata(rec.metadata),
+                              definition=s.data,
+                              hash_string=rec.metadata.get('topic_type_hash', ''))
+            elif isinstance(rec, Message) and rec.channel_id in channels:
+                out.write(channels[rec.channel_id], rec.data, rec.log_time, rec.publish_time,
+                          rec.sequence)
+                kept += 1
+    os.replace(tmp, p)
+    return kept
+
+
 def _parse_serialized(metadata: dict, yaml) -> dict:
     text = metadata.get('rosbag2', {}).get('serialized_metadata')
     if not text:
@@ -580,7 +619,9 @@ class Recorder:
 
     `topics=None` records every visible topic (hidden ``_...`` names excluded) found by
     discovery every `discovery_period` s, each with its discovered type; otherwise only the
-    named topics (names or glob patterns). Messages are taken raw (CDR), never
+    named topics (names or glob patterns). A topic is subscribed once a publisher of it is
+    known, with the QoS its publishers offer (reliable, and transient local so that the
+    publishers' history arrives, when all of them offer it). Messages are taken raw (CDR), never
     deserialized. `stop_on`: a topic-name suffix; the first message on a matching topic
     published after the recorder started (a latched result of an earlier trial does not
     count) ends the recording (`done` is set; `on_stop` is called). `since_start` drops every
@@ -606,6 +647,7 @@ class Recorder:
         self.depth = depth
         self.on_stop = on_stop
         self.done = threading.Event()
+        self.stop_message: BagMessage | None = None  # the message that ended the recording
         self._subs: dict[str, object] = {}
         self._lock = threading.Lock()
         self.discover()
@@ -648,7 +690,9 @@ class Recorder:
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self._subs or not types or not self._wanted(topic):
                 continue
-            self._subscribe(topic, types[0])
+            offered = self._offered(topic)
+            if offered:  # seen through subscribers only: their QoS says nothing; wait
+                self._subscribe(topic, types[0], offered)
 
     def _offered(self, topic: str) -> list:
         try:
@@ -657,11 +701,11 @@ class Recorder:
             return []
         return [qos_dict(i.qos_profile) for i in infos]
 
-    def _subscribe(self, topic: str, msgtype: str) -> None:
+    def _subscribe(self, topic: str, msgtype: str, offered: list) -> None:
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         try:
             cls = message_class(msgtype)
-            self.writer.add_topic(topic, msgtype, self._offered(topic))
+            self.writer.add_topic(topic, msgtype, offered)
         except BagError as exc:
             self.node.get_logger().warning(f'not recording {topic}: {exc}')
             self._subs[topic] = None
@@ -689,6 +733,9 @@ class Recorder:
             return
         self.writer.write(topic, data, now, pub)
         if stop and not stale:
+            if self.stop_message is None:
+                self.stop_message = BagMessage(topic, self.writer.topics[topic].msgtype, now,
+                                               pub, bytes(data))
             self.done.set()
             if self.on_stop is not None:
                 self.on_stop()
