@@ -93,3 +93,48 @@ def test_record_writes_a_bag_of_the_trial(ros_env, tmp_path):
     assert topics.get(f'/{ns}/world_state', 0) >= 30
     assert topics.get(f'/{ns}/trial_result') == 1
     assert not _processes_with(ns)
+
+
+def _recorded(path, topic):
+    from shepherd_evolution.recording import bag
+    try:
+        return bag.bag_info(path).topics[topic].count
+    except (bag.BagError, KeyError):
+        return 0
+
+
+@pytest.mark.parametrize('victim, program', [('sim_node', 'sim_node'),
+                                             ('recorder', 'shepherd\0record')])
+def test_a_killed_node_ends_the_run_and_leaves_a_readable_bag(ros_env, tmp_path, victim,
+                                                              program):
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+    ns = f'crash_{os.getpid()}_{len(victim)}'
+    path = tmp_path / 'crash.mcap'
+    proc = subprocess.Popen(
+        ['shepherd', 'run', '--shepherds', '2', '--sheep', '3', '--duration', '600',
+         '--record', str(path), '--namespace', ns], env=ros_env.env, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while _recorded(path, f'/{ns}/world_state') < 20:  # the trial is under way
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.2)
+        pids = [p for p in _processes_with(ns if victim == 'sim_node' else str(path))
+                if program.encode() in Path(f'/proc/{p}/cmdline').read_bytes()]
+        assert len(pids) == 1, pids
+        os.kill(pids[0], signal.SIGKILL)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 2, err
+    lines = [ln for ln in err.replace('\r', '\n').splitlines() if ln.strip()]
+    assert lines[-1].startswith(f'shepherd run: {victim} exited with code -9'), err
+    assert 'Traceback' not in err
+    assert not _processes_with(ns) and not _processes_with(str(path))
+    with open(path, 'rb') as f:
+        topics = [channel.topic for _, channel, _ in make_reader(f).iter_messages()]
+    with AnyReader([path]) as reader:
+        assert sum(1 for _ in reader.messages()) == len(topics)
+    assert topics.count(f'/{ns}/world_state') > 10
