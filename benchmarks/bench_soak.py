@@ -82,13 +82,18 @@ def main(argv=None) -> int:
             print(f'trial {row["trial"]:4d}: m = {row["m"]}, {row["seconds"]:.3f} s, '
                   f'RSS {row["rss"]:.1f} MiB, {row["pubs"]} publishers, {row["subs"]} '
                   f'subscriptions, {row["fds"]} fds, {row["threads"]} threads', flush=True)
-    k = min(args.window, len(rows) // 2)
-    first, last = rows[:k], rows[-k:]
+    k = min(args.window, len(rows) // 3)
+    half = len(rows) // 2
+    first, mid, last = rows[:k], rows[half - k // 2:half - k // 2 + k], rows[-k:]
     print(f'{len(rows)} trials ({args.duration:g} s, m in {args.shepherds}, n = {args.sheep}); '
-          f'first {k} vs last {k} trials (median; endpoints at the same m):')
+          f'median of trials 0-{k - 1}, {mid[0]["trial"]}-{mid[-1]["trial"]} and '
+          f'{last[0]["trial"]}-{last[-1]["trial"]}; endpoints compared at the same m.')
+    print('  The sim keeps a history of 1000 messages per topic (transient local), which fills '
+          'during the first 1000 ticks of viz topics; growth after that is a leak.')
     for key, unit in (('rss', 'MiB'), ('seconds', 's'), ('fds', ''), ('threads', '')):
-        a, b = statistics.median(r[key] for r in first), statistics.median(r[key] for r in last)
-        print(f'  {key:>8}: {a:10.3f} -> {b:10.3f} {unit:3s} ({b - a:+.3f}, x{b / a:.3f})')
+        a, b, c = (statistics.median(r[key] for r in w) for w in (first, mid, last))
+        print(f'  {key:>8}: {a:10.3f} -> {b:10.3f} -> {c:10.3f} {unit:3s} (second half '
+              f'{c - b:+.3f}, x{c / b:.3f})')
     for key in ('pubs', 'subs'):
         by_m = {}
         for r in first + last:

@@ -134,11 +134,11 @@ def test_the_best_is_recorded_through_the_node_graph(tmp_path, procs):
         for topic in ('world_state', 'markers', 'trial_result', 'shepherds/poses',
                       'sheep/poses'):
             assert counts.get(f'{ns}/{topic}', 0) > 0, (topic, counts)
-        # The sim publishes readings and commands with a history of 1 (LOCKSTEP_QOS): on a
-        # loaded machine the recorder can miss a few.
+        # Transient local with a history of 1000: a recorder matched late still gets them all.
         for i in range(3):
-            assert counts[f'{ns}/shepherd_{i}/line_of_sight'] >= 190
-            assert counts[f'{ns}/shepherd_{i}/wheel_cmd'] >= 190
+            assert counts[f'{ns}/shepherd_{i}/line_of_sight'] == 200
+            assert counts[f'{ns}/shepherd_{i}/wheel_cmd'] == 200
+        assert counts[f'{ns}/world_state'] == 201 and counts['/clock'] == 201
         conn = next(c for c in reader.connections if c.topic == f'{ns}/trial_result')
         [result] = [reader.deserialize(raw, conn.msgtype) for _, _, raw in
                     reader.messages([conn])]

@@ -42,6 +42,7 @@ from .node_main import run_nodes
 from .world import World
 
 FEEDBACK_PERIOD = 0.1  # s (wall clock) between SimulateSteps feedback messages
+RESULT_TIMEOUT = 60.0  # s a finished goal's result is kept for late clients (rclpy: 900)
 WARN_PERIOD = 1.0      # s (wall clock) between warnings about the same kind of problem
 
 
@@ -84,7 +85,7 @@ class SimNode(Node):
         self.create_service(SetBool, 'pause', self._on_pause, callback_group=self._control)
         self._action = ActionServer(self, SimulateSteps, 'simulate_steps', self._execute,
                                     goal_callback=self._on_goal, cancel_callback=self._on_cancel,
-                                    callback_group=self._control)
+                                    callback_group=self._control, result_timeout=RESULT_TIMEOUT)
         self._watchdog = None
         self._stepper = None
         self._run = None
