@@ -45,7 +45,8 @@ def test_run_prints_the_outcome_and_draws_snapshots(ros_env, ref, tmp_path):
 def test_run_user_errors_are_one_line(ros_env):
     for args, needle in ((['--controller', 'nope'], 'neither a preset'),
                          (['--sensor', '6'], 'does not fit a 4-state controller'),
-                         (['--timeout', '0'], '--timeout 0.0 must be > 0')):
+                         (['--timeout', '0'], '--timeout 0.0 must be > 0'),
+                         (['--lost-after', '-1'], '--lost-after -1.0 must be > 0')):
         done = subprocess.run(['shepherd', 'run', *args], env=ros_env.env,
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 2
