@@ -365,10 +365,12 @@ class SimNode(Node):
             return
         frame = self._settings.frame_id
         m = w.n_shepherds
+        # Built only for a subscriber, and at tick 0, kept in the history for late ones.
+        first = w.tick == 0
         for pub, sl in zip(self._poses_pub, (slice(0, m), slice(m, None))):
-            if pub.get_subscription_count():
+            if first or pub.get_subscription_count():
                 pub.publish(conv.pose_array_msg(w.pos[sl], w.theta[sl], frame, stamp))
-        if self._markers_pub.get_subscription_count():
+        if first or self._markers_pub.get_subscription_count():
             self._markers_pub.publish(conv.markers_msg(w, frame, stamp))
 
     def _trial_result(self):
