@@ -35,23 +35,29 @@ WHEEL_CMD = 'wheel_cmd'
 LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# world_state: every tick; a deep queue so that a subscriber or recorder lagging by up to 1000
-# ticks (a busy machine, a slow Python callback) loses nothing, and transient local so that a
-# recorder whose subscription the sim matches late still gets the ticks before (the history).
-STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+# world_state and /clock: every tick, and not held back by the lockstep loop, so the sim may
+# run far ahead of a slow subscriber. A reliable sample dropped on a busy machine is resent
+# only at the writer's next heartbeat (Fast DDS: every 3 s), and a subscriber lagging behind
+# waits for it: the history must cover seconds of ticks or the sample is gone (a recording
+# once lost 20 /clock ticks in a row, 5.7 s behind). Transient local, so that a recorder whose
+# subscription the sim matches late still gets the ticks before it (the history).
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # A subscriber that wants only what is published from now on (the trial client).
-STATE_LIVE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+STATE_LIVE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                             reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.VOLATILE)
 # trial_result: latched, a late subscriber still gets the last trial's outcome.
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Visualisation (poses, markers) and /clock: as STATE_QOS, for recorders. Volatile subscribers
-# (RViz, a /clock subscriber's best-effort depth-1 profile) match it and get no history.
-VIZ_QOS = STATE_QOS
+# Visualisation (poses, markers), every publish_every ticks: 1000 messages are many seconds.
+# Volatile subscribers (RViz; for /clock, the best-effort depth-1 profile of ROS 2 nodes) match
+# these profiles and get no history.
+VIZ_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 GREEN = (0.1, 0.7, 0.2)
 RED = (0.85, 0.15, 0.1)

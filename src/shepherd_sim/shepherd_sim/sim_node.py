@@ -151,7 +151,7 @@ class SimNode(Node):
             self.destroy_publisher(self._clock_pub)
             self._clock_pub = None
         if topic and self._clock_pub is None:
-            self._clock_pub = self.create_publisher(ClockMsg, topic, conv.VIZ_QOS)
+            self._clock_pub = self.create_publisher(ClockMsg, topic, conv.STATE_QOS)
 
     def _set_timers(self):
         """(Re)create the deadline watchdog and, in realtime mode, the stepping timer."""

@@ -633,7 +633,7 @@ class Recorder:
     def __init__(self, node, path, topics: Iterable[str] | None = None, *,
                  exclude: Iterable[str] = (), stop_on: str | None = None,
                  discovery_period: float = 0.25, flush_period: float = 1.0,
-                 depth: int = 1000, compression: str = 'zstd', on_stop=None,
+                 depth: int = 5000, compression: str = 'zstd', on_stop=None,
                  since_start: bool = False):
         self.node = node
         self.start_ns = time.time_ns()
