@@ -88,8 +88,8 @@ def main(argv=None) -> int:
     print(f'{len(rows)} trials ({args.duration:g} s, m in {args.shepherds}, n = {args.sheep}); '
           f'median of trials 0-{k - 1}, {mid[0]["trial"]}-{mid[-1]["trial"]} and '
           f'{last[0]["trial"]}-{last[-1]["trial"]}; endpoints compared at the same m.')
-    print('  The sim keeps a history of 1000 messages per topic (transient local), which fills '
-          'during the first 1000 ticks of viz topics; growth after that is a leak.')
+    print('  The sim keeps a history per topic (transient local: 5000 world_state and /clock, '
+          '1000 of the others), which fills first; growth after that is a leak.')
     for key, unit in (('rss', 'MiB'), ('seconds', 's'), ('fds', ''), ('threads', '')):
         a, b, c = (statistics.median(r[key] for r in w) for w in (first, mid, last))
         print(f'  {key:>8}: {a:10.3f} -> {b:10.3f} -> {c:10.3f} {unit:3s} (second half '

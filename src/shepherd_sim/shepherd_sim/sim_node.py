@@ -42,7 +42,7 @@ from .node_main import run_nodes
 from .world import World
 
 FEEDBACK_PERIOD = 0.1  # s (wall clock) between SimulateSteps feedback messages
-RESULT_TIMEOUT = 60.0  # s a finished goal's result is kept for late clients (rclpy: 900)
+RESULT_TIMEOUT = 10.0  # s a finished goal's result is kept for late clients (rclpy: 900)
 WARN_PERIOD = 1.0      # s (wall clock) between warnings about the same kind of problem
 
 
