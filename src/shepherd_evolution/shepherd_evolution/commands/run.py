@@ -130,6 +130,7 @@ def _run_graph(args, scenario, settings, m):
     from shepherd_sim import ros_params
 
     from .. import bringup
+    camera = settings.sensing == 'camera'
     env = dict(os.environ)
     if args.domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(args.domain_id)
