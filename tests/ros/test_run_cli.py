@@ -127,8 +127,12 @@ def test_a_killed_node_ends_the_run_and_leaves_a_readable_bag(ros_env, tmp_path,
         os.kill(pids[0], signal.SIGKILL)
         out, err = proc.communicate(timeout=120)
     finally:
-        if proc.poll() is None:
-            proc.kill()
+        if proc.poll() is None:  # let shepherd run stop its nodes, then make sure
+            proc.terminate()
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
     assert proc.returncode == 2, err
     lines = [ln for ln in err.replace('\r', '\n').splitlines() if ln.strip()]
     assert lines[-1].startswith(f'shepherd run: {victim} exited with code -9'), err
