@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from shepherd_sim.config import ScenarioConfig
 from shepherd_sim.errors import ConfigError
+from shepherd_sim.ros_params import WORLD_PREFIX     # world.<key>, as the sim node names them
 
 NOISE_ON = ('all', 'sheep', 'shepherd', 'goal')
 
@@ -50,11 +51,21 @@ def scenario_from_args(args, sensor_states: int | None = None) -> ScenarioConfig
     data = scn.to_dict()
     world = data.pop('world')
     for k, v in changes.items():
-        if k in world:
+        if k.startswith(WORLD_PREFIX) and k[len(WORLD_PREFIX):] in world:
+            world[k[len(WORLD_PREFIX):]] = v        # the sim node's name, world.<key>
+        elif k in world:
             world[k] = v
         elif k in data:
             data[k] = v
         else:
-            raise ConfigError(f'--set: unknown key {k!r}')
+            raise ConfigError(f'--set: unknown key {k!r}{_suggestion(k, data, world)}')
     data['world'] = world
     return ScenarioConfig.from_dict(data)
+
+
+def _suggestion(key, scenario_keys, world_keys) -> str:
+    import difflib
+    names = list(scenario_keys) + list(world_keys) + [WORLD_PREFIX + k for k in world_keys]
+    close = difflib.get_close_matches(key, names, n=1)
+    return (f' (did you mean {close[0]!r}?' if close else ' (') + \
+        ' scenario keys, world keys bare or as world.<key>: docs/MODEL.md)'
