@@ -89,6 +89,18 @@ def test_fig7_two_panels(tmp_path, extended):
     assert (tmp_path / 'fig_7.png').exists()
 
 
+def test_fig7_panels_are_named_after_the_sensor(tmp_path, extended):
+    from shepherd_evolution.analysis.figures import fig_7
+    grid = ['--shepherds-grid', '2', '--sheep-grid', '2']
+    assert figure('7', tmp_path, *grid, '--controller', extended) == 0
+    _, rows = read(tmp_path / 'fig_7.csv')
+    assert {r[0] for r in rows} == {'b'}          # a 6-state panel alone is still (b)
+    assert fig_7.panel_letters([6, 4]) == ['b', 'a']
+    assert fig_7.panel_letters([4, 4]) == ['a', 'b']
+    assert fig_7.panel_title('a', 'table1', 4) == '(a) Table 1 / 4-state'
+    assert fig_7.panel_title('b', 'extended', 6) == '(b) extended / 6-state'
+
+
 def test_fig8_and_dynamic_goal(tmp_path, extended):
     assert figure('8', tmp_path, '--controller', extended, '--sheep', '5') == 0
     assert (tmp_path / 'fig_8.png').exists() and (tmp_path / 'fig_8.csv').exists()
@@ -197,3 +209,12 @@ def test_report_quick_indexes_every_png(tmp_path, monkeypatch, extended):
         assert (out / png.replace('.png', '.csv')).exists()
     assert 'shepherd figure 5 --out' in index and '| Paper | Ours | Verdict |' in index
     assert re.search(r'Fig\. 2.*\n\n\*skipped', index)
+    page = (out / 'report.html').read_text()
+    for png in pngs:
+        assert f'<img src="{png}"' in page
+    marks = re.findall(r'<td class="(pass|deviate|missing)">. (pass|deviate|not measured)</td>',
+                       page)
+    assert marks and all({'pass': 'pass', 'deviate': 'deviate', 'missing': 'not measured'}[a]
+                         == b for a, b in marks)
+    verdicts = re.findall(r'\| . (pass|deviate|not measured) \|', index)
+    assert sorted(verdicts) == sorted(b for _, b in marks)    # the same checks on both pages

@@ -139,6 +139,7 @@ def run(args) -> int:
 
     from ..analysis.figures.paths import data_dir, figures_dir
     from ..analysis.figures.report_index import write_index
+    from ..analysis.figures.report_page import write_page
     if args.trials is not None and args.trials < 1:
         raise ConfigError(f'--trials={args.trials} must be >= 1')
     out = Path(args.out) if args.out else figures_dir() / ('report-quick' if args.quick
@@ -174,7 +175,8 @@ def run(args) -> int:
                      'seconds': time.perf_counter() - t, 'error': error})
     index = write_index(out, done, quick=args.quick, titles=TITLES,
                         total=time.perf_counter() - t0)
-    print(f'wrote {index} ({time.perf_counter() - t0:.0f} s, '
+    write_page(out, done, quick=args.quick, titles=TITLES)
+    print(f'wrote {index} and {out / "report.html"} ({time.perf_counter() - t0:.0f} s, '
           f'{len([d for d in done if d["command"] and not d["error"]])} figures'
           f'{f", {failed} failed" if failed else ""})')
     return 1 if failed else 0

@@ -1,7 +1,8 @@
 """The paper's statements about each figure, checked against the CSVs the figures wrote.
 
 Each `check_<figure>(out)` returns rows of (paper statement, our numbers, verdict); the
-verdict is 'holds', 'does not hold' or 'not measured' (the CSV lacks the points needed).
+verdict is 'pass', 'deviate' (our result differs from the statement) or 'not measured'
+(the CSV lacks the points needed).
 The thresholds are loose on purpose: they tell a qualitative match from a mismatch.
 """
 from __future__ import annotations
@@ -11,7 +12,8 @@ from pathlib import Path
 
 from .common import read_csv
 
-HOLDS, FAILS, MISSING = 'holds', 'does not hold', 'not measured'
+HOLDS, FAILS, MISSING = 'pass', 'deviate', 'not measured'
+MARKS = {HOLDS: '\u2713', FAILS: '\u2717', MISSING: '\u2013'}     # check, cross, dash
 
 
 def verdict(ok) -> str:

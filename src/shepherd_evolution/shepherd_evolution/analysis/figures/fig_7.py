@@ -5,6 +5,7 @@ DESCRIPTION = 'Fig. 7: scalability heatmaps over m shepherds x n sheep, 4-state 
 QUICK_SHEPHERDS = (5, 10, 20)
 QUICK_SHEEP = (10, 50, 90)        # n > 70 with m = 10: the paper's limit of (a)
 PANEL_PRESETS = {4: 'table1', 6: 'extended'}     # (a) 4-state sensor, (b) 6-state sensor
+PRESET_LABELS = {'table1': 'Table 1', 'extended': 'extended'}
 COLUMNS = ['panel', 'controller', 'sensor_states', 'm', 'n', 'trials', 'success_mean',
            'success_std', 'fitness_mean', 'fitness_std']
 
@@ -44,6 +45,57 @@ def panels(args):
     return out
 
 
+def panel_letters(sensors) -> list[str]:
+    """Return the panel letters: (a) 4-state and (b) 6-state, as in the paper.
+
+    When the panels do not map one to one onto the two sensors: a, b, c, ... in order.
+    """
+    if len(set(sensors)) == len(sensors) and set(sensors) <= {4, 6}:
+        return ['a' if s == 4 else 'b' for s in sensors]
+    return ['abcdefgh'[k % 8] for k in range(len(sensors))]
+
+
+def panel_title(letter: str, controller: str, sensor_states) -> str:
+    """'(a) Table 1 / 4-state', '(b) extended / 6-state'."""
+    return f'({letter}) {PRESET_LABELS.get(controller, controller)} / {sensor_states}-state'
+
+
+def draw(rows, png) -> None:
+    """Draw the heatmaps of fig_7.csv rows (one panel per controller, in order) to png."""
+    import numpy as np
+
+    from . import style
+    tags = list(dict.fromkeys(r['controller'] for r in rows))
+    sensors = [int(next(r for r in rows if r['controller'] == t)['sensor_states'])
+               for t in tags]
+    plt = style.pyplot()
+    fig, axes = plt.subplots(1, len(tags), figsize=(0.5 + 3.4 * len(tags), 3.0),
+                             squeeze=False)
+    for k, (ax, tag, letter) in enumerate(zip(axes[0], tags, panel_letters(sensors))):
+        cells = [r for r in rows if r['controller'] == tag]
+        ms = sorted({int(r['m']) for r in cells})
+        ns = sorted({int(r['n']) for r in cells})
+        rate = {(int(r['m']), int(r['n'])): 100 * float(r['success_mean']) for r in cells}
+        heat = np.array([[rate.get((m, n), np.nan) for n in ns] for m in ms])
+        im = ax.imshow(heat, origin='lower', aspect='auto', vmin=0, vmax=100)
+        for i in range(len(ms)):
+            for j in range(len(ns)):
+                ax.text(j, i, f'{heat[i, j]:.0f}', ha='center', va='center', fontsize=6,
+                        color='white' if heat[i, j] < 50 else 'black')
+        ax.set_xticks(range(len(ns)))
+        ax.set_xticklabels(ns)
+        ax.set_yticks(range(len(ms)))
+        ax.set_yticklabels(ms)
+        ax.set_xlabel('number of sheep n')
+        if k == 0:
+            ax.set_ylabel('number of shepherds m')
+        ax.set_title(panel_title(letter, tag, sensors[k]))
+    fig.colorbar(im, ax=list(axes[0]), label='success rate (%)')
+    trials = sorted({int(r['trials']) for r in rows})
+    fig.suptitle(f'{"/".join(map(str, trials))} trials per cell', y=1.02)
+    style.save(fig, png)
+
+
 def key_of(tag, m, n):
     return f'{tag}/m={m}/n={n}'
 
@@ -51,11 +103,10 @@ def key_of(tag, m, n):
 def run(args) -> int:
     import time
 
-    import numpy as np
     from shepherd_sim import paper
     from shepherd_sim.errors import ConfigError
 
-    from . import common, style
+    from . import common
     from ..sweep import Cell
     t0 = time.perf_counter()
     common.forbid(args, '7', ('--shepherds', '--sheep'))
@@ -77,32 +128,10 @@ def run(args) -> int:
                   for m in ms for n in ns]
     res = common.sweep(args, 'fig7', n_trials).run(cells)
     rows = []
-    for k, (tag, _) in enumerate(chosen):
-        rows += [{**res[key_of(tag, m, n)].row(), 'panel': 'abcdefgh'[k % 8]}
-                 for m in ms for n in ns]
+    for letter, (tag, _) in zip(panel_letters([c.sensor_states for _, c in chosen]), chosen):
+        rows += [{**res[key_of(tag, m, n)].row(), 'panel': letter} for m in ms for n in ns]
     out = common.out_dir(args)
     common.write_csv(out / 'fig_7.csv', rows, COLUMNS)
-
-    plt = style.pyplot()
-    fig, axes = plt.subplots(1, len(chosen), figsize=(0.5 + 3.4 * len(chosen), 3.0),
-                             squeeze=False)
-    for k, (ax, (tag, ctrl)) in enumerate(zip(axes[0], chosen)):
-        heat = np.array([[100 * res[key_of(tag, m, n)].mean for n in ns] for m in ms])
-        im = ax.imshow(heat, origin='lower', aspect='auto', vmin=0, vmax=100)
-        for i in range(len(ms)):
-            for j in range(len(ns)):
-                ax.text(j, i, f'{heat[i, j]:.0f}', ha='center', va='center', fontsize=6,
-                        color='white' if heat[i, j] < 50 else 'black')
-        ax.set_xticks(range(len(ns)))
-        ax.set_xticklabels(ns)
-        ax.set_yticks(range(len(ms)))
-        ax.set_yticklabels(ms)
-        ax.set_xlabel('number of sheep n')
-        if k == 0:
-            ax.set_ylabel('number of shepherds m')
-        ax.set_title(f'({"abcdefgh"[k % 8]}) {tag}, {ctrl.sensor_states}-state sensor')
-    fig.colorbar(im, ax=list(axes[0]), label='success rate (%)')
-    fig.suptitle(f'{n_trials} trials per cell', y=1.02)
-    style.save(fig, out / 'fig_7.png')
+    draw(rows, out / 'fig_7.png')
     common.done(out / 'fig_7.png', t0)
     return 0

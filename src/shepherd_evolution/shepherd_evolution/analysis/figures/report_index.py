@@ -25,7 +25,7 @@ def git_describe() -> str:
     return r.stdout.strip() + (' (with local changes)' if dirty.stdout.strip() else '')
 
 
-def _pictures(out: Path, name: str) -> list[str]:
+def pictures(out: Path, name: str) -> list[str]:
     stem = FILES.get(name, f'fig_{name}')
     return sorted(p.name for p in out.glob(f'{stem}*.png'))
 
@@ -49,6 +49,8 @@ def write_index(out, steps, *, quick: bool, titles: dict, total: float) -> Path:
     lines = ['# Shepherding with robots that do not compute: reproduction report', '',
              f'- built {now}, git {git_describe()}, in {total:.0f} s',
              f'- mode: {QUICK_NOTE if quick else "paper scale"}',
+             '- one page with every figure beside the paper\'s statements and pass / deviate '
+             'marks: [report.html](report.html)',
              '- default scenario and simulation model: [scenario.yaml](scenario.yaml) '
              '(docs/MODEL.md explains the model choices)',
              "- verdicts compare the shape of our result with the paper's statement; "
@@ -63,7 +65,7 @@ def write_index(out, steps, *, quick: bool, titles: dict, total: float) -> Path:
             lines += [f'**failed:** {step["error"]}', '']
         if step['note']:
             lines += [f'*{step["note"]}*', '']
-        lines += [f'![{p}]({p})' for p in _pictures(out, name)] + ['']
+        lines += [f'![{p}]({p})' for p in pictures(out, name)] + ['']
         files = ', '.join(f'[{f}]({f})' for f in _data(out, name))
         lines += [f'Data: {files or "none"}. Time: {step["seconds"]:.0f} s.', '',
                   f'```bash\n{step["command"]}\n```', '']
@@ -71,7 +73,8 @@ def write_index(out, steps, *, quick: bool, titles: dict, total: float) -> Path:
         rows = check(out) if check and not step['error'] else []
         if rows:
             lines += ['| Paper | Ours | Verdict |', '|---|---|---|']
-            lines += [f'| {_cell(a)} | {_cell(b)} | {c} |' for a, b, c in rows] + ['']
+            lines += [f'| {_cell(a)} | {_cell(b)} | {claims.MARKS.get(c, "")} {c} |'
+                      for a, b, c in rows] + ['']
     commands = [s['command'] for s in steps if s['command']]
     lines += ['## Reproduce', '', 'Every figure above, in order:', '', '```bash',
               *commands, '```', '']
