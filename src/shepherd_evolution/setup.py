@@ -14,7 +14,8 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         # An empty glob installs nothing; the entries stay valid before the files exist.
-        (os.path.join('share', package_name, 'config'), sorted(glob('config/*.yaml'))),
+        (os.path.join('share', package_name, 'config'),
+         sorted(glob('config/*.yaml') + glob('config/*.json'))),
         (os.path.join('share', package_name, 'launch'), sorted(glob('launch/*launch.py'))),
     ],
     install_requires=['setuptools'],

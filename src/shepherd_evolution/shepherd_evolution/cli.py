@@ -29,6 +29,7 @@ COMMANDS = {
     'evolve': 'evolve a controller with CMA-ES',
     'replay': 'republish an MCAP recording with its original timing',
     'record': 'record a live ROS 2 graph to a rosbag2-compatible MCAP file',
+    'animate': 'draw a recorded trial as a GIF or MP4 animation',
     'figure': 'regenerate a figure of the paper by name',
     'report': 'build every figure into one folder, our numbers beside the paper statements',
     'fidelity': 'test modelling choices one at a time: Table 1 success and flock compactness',

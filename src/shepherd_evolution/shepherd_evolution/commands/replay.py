@@ -28,6 +28,8 @@ def add_arguments(parser):
                              'can connect (default: 1)')
     parser.add_argument('--domain-id', type=int, default=None, metavar='N',
                         help='ROS domain id (default: ROS_DOMAIN_ID)')
+    from ..recording.live_view import add_live_arguments
+    add_live_arguments(parser.add_argument_group('live view (instead of ROS publishers)'))
 
 
 def _plan(info, topics):
@@ -56,6 +58,9 @@ def run(args) -> int:
     if not plan:
         raise ShepherdError(f'{args.file}: no messages on the chosen topics '
                             f'({", ".join(args.topics) if args.topics else "all"})')
+    if args.foxglove is not None:
+        from ..recording.live_view import serve_replay
+        return serve_replay(args, plan, _play)
     import rclpy
     from rclpy.duration import Duration
     from rclpy.signals import SignalHandlerOptions

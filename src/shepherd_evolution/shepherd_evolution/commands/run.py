@@ -60,6 +60,10 @@ def add_arguments(parser):
                    help='draw snapshots of the trial')
     g.add_argument('--frames', type=int, default=6,
                    help='snapshot panels, evenly spaced in time (default: 6)')
+    from ..recording.live_view import add_live_arguments
+    add_live_arguments(g)
+    from ..recording.animation import add_animation_arguments
+    add_animation_arguments(g)
 
 
 def _check(args):
@@ -110,6 +114,7 @@ def run(args) -> int:
           f'{"one container" if args.processes == "container" else f"{m} processes"}',
           flush=True)
 
+    from ..recording import animation
     try:
         result, seconds, states = _run_graph(args, scenario, settings, m)
     except ShepherdError as exc:
@@ -119,6 +124,8 @@ def run(args) -> int:
     _report(result, seconds)
     if args.snapshot:
         _snapshot(args.snapshot, states, scenario, args.seed, result)
+    if args.animate:
+        animation.from_run(args, states, scenario, result)
     if args.record:
         _check_recording(args.record, args.namespace, result.trial, settings)
         print(f'recorded: {args.record}')
@@ -130,11 +137,14 @@ def _run_graph(args, scenario, settings, m):
     from shepherd_sim import ros_params
 
     from .. import bringup
+    from ..recording import animation, live_view
     camera = settings.sensing == 'camera'
     env = dict(os.environ)
     if args.domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(args.domain_id)
-    with bringup.exit_on_signals(), tempfile.TemporaryDirectory(prefix='shepherd-run-') as tmp, \
+    animated = animation.keep_ticks(args, scenario)
+    with bringup.exit_on_signals(), live_view.from_args(args, scenario) as live, \
+            tempfile.TemporaryDirectory(prefix='shepherd-run-') as tmp, \
             bringup.Bringup(env, log_dir=args.log_dir, echo=args.verbose) as graph:
         params_file = Path(tmp) / 'sim.yaml'
         params_file.write_text(ros_params.params_yaml(scenario, settings, node_key='/**'))
@@ -149,14 +159,16 @@ def _run_graph(args, scenario, settings, m):
                 argv += ['--domain-id', str(args.domain_id)]
             graph.start('recorder', argv)
         frames = set(_frame_ticks(scenario.ticks, args.frames)) if args.snapshot else set()
-        client = bringup.SimClient(args.namespace, args.domain_id, keep=frames.__contains__,
-                                   check=graph.check)
+        client = bringup.SimClient(args.namespace, args.domain_id,
+                                   keep=lambda t: t in frames or animated(t), check=graph.check)
         try:
             client.wait_ready(m, args.startup_timeout, recorder=bool(args.record), camera=camera)
+            live.attach(client)
             reply = client.reset(args.seed)
             if not reply.success:
                 raise ShepherdError(f'reset_world failed: {reply.message}')
             result, seconds = _trial(client, scenario.ticks)
+            live.finish(client)
             if args.record:
                 _finish_recording(graph)
         finally:

@@ -211,6 +211,30 @@ def qos_profile(d: dict | None):
                       reliability=reliability, durability=durability)
 
 
+def offered_qos(node, topic: str) -> list[dict]:
+    """Return the QoS dicts the publishers of `topic` offer ([] if the graph query fails)."""
+    try:
+        infos = node.get_publishers_info_by_topic(topic)
+    except Exception:  # graph queries can race with shutdown
+        return []
+    return [qos_dict(i.qos_profile) for i in infos]
+
+
+def matching_qos(offered: list[dict], depth: int):
+    """Return a subscriber QoS that receives from every offered profile.
+
+    Reliable and transient local only when all publishers are: latched messages still
+    arrive, and no best-effort or volatile publisher is left out.
+    """
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    reliable = bool(offered) and all(q['reliability'] == 'reliable' for q in offered)
+    latched = bool(offered) and all(q['durability'] == 'transient_local' for q in offered)
+    return QoSProfile(
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
 # --- writing -----------------------------------------------------------------------------
 
 @dataclass
@@ -610,7 +634,7 @@ def read_messages(path, topics: Iterable[str] | None = None) -> Iterator[tuple]:
 
 # --- recording a live graph --------------------------------------------------------------
 
-def _hidden(topic: str) -> bool:
+def is_hidden(topic: str) -> bool:
     return any(part.startswith('_') for part in topic.split('/') if part)
 
 
@@ -680,7 +704,7 @@ class Recorder:
         if topic == self.path.name or any(fnmatch.fnmatchcase(topic, p) for p in self.exclude):
             return False
         if self.patterns is None:
-            return not _hidden(topic)
+            return not is_hidden(topic)
         return any(topic == p or fnmatch.fnmatchcase(topic, p) for p in self.patterns)
 
     def discover(self) -> None:
@@ -695,14 +719,9 @@ class Recorder:
                 self._subscribe(topic, types[0], offered)
 
     def _offered(self, topic: str) -> list:
-        try:
-            infos = self.node.get_publishers_info_by_topic(topic)
-        except Exception:  # graph queries can race with shutdown
-            return []
-        return [qos_dict(i.qos_profile) for i in infos]
+        return offered_qos(self.node, topic)
 
     def _subscribe(self, topic: str, msgtype: str, offered: list) -> None:
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         try:
             cls = message_class(msgtype)
             self.writer.add_topic(topic, msgtype, offered)
@@ -710,13 +729,7 @@ class Recorder:
             self.node.get_logger().warning(f'not recording {topic}: {exc}')
             self._subs[topic] = None
             return
-        offered = self.writer.topics[topic].qos
-        reliable = bool(offered) and all(q['reliability'] == 'reliable' for q in offered)
-        latched = bool(offered) and all(q['durability'] == 'transient_local' for q in offered)
-        qos = QoSProfile(
-            depth=self.depth,
-            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        qos = matching_qos(self.writer.topics[topic].qos, self.depth)
         stop = bool(self.stop_on) and topic.rstrip('/').endswith(self.stop_on)
         # (data, info): rclpy then passes the MessageInfo with the source timestamp.
         callback = functools.partial(self._on_message, topic, stop)

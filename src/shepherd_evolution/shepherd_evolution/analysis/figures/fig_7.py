@@ -56,7 +56,7 @@ def panel_letters(sensors) -> list[str]:
 
 
 def panel_title(letter: str, controller: str, sensor_states) -> str:
-    """'(a) Table 1 / 4-state', '(b) extended / 6-state'."""
+    """Return a panel's title, e.g. '(a) Table 1 / 4-state' or '(b) extended / 6-state'."""
     return f'({letter}) {PRESET_LABELS.get(controller, controller)} / {sensor_states}-state'
 
 

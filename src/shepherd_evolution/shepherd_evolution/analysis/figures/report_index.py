@@ -49,7 +49,7 @@ def write_index(out, steps, *, quick: bool, titles: dict, total: float) -> Path:
     lines = ['# Shepherding with robots that do not compute: reproduction report', '',
              f'- built {now}, git {git_describe()}, in {total:.0f} s',
              f'- mode: {QUICK_NOTE if quick else "paper scale"}',
-             '- one page with every figure beside the paper\'s statements and pass / deviate '
+             "- one page with every figure beside the paper's statements and pass / deviate "
              'marks: [report.html](report.html)',
              '- default scenario and simulation model: [scenario.yaml](scenario.yaml) '
              '(docs/MODEL.md explains the model choices)',

@@ -31,7 +31,7 @@ def mark(verdict: str) -> str:
 def write_page(out, steps, *, quick: bool, titles: dict) -> Path:
     """Write out/report.html from the report's steps and the figures' CSVs; return it."""
     out = Path(out)
-    sections, tally = [], {v: 0 for v in CLASSES}
+    sections, tally = [], dict.fromkeys(CLASSES, 0)
     for step in steps:
         name = step['name']
         check = claims.CHECKS.get(name)

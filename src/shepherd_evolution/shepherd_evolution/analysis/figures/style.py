@@ -48,8 +48,11 @@ def save(fig, path) -> None:
 
 
 def draw_scene(ax, pos, theta, n_shepherds, goal_xy, goal_radius, region_radius, robot_radius,
-               *, limits=None, goal_trace=None):
-    """Draw one world state: robots as discs with a heading tick, goal and dashed region."""
+               *, limits=None, goal_trace=None, colours=None):
+    """Draw one world state: robots as discs with a heading tick, goal and dashed region.
+
+    `colours` (one per agent) replaces the kind colours; shepherds then get a black rim.
+    """
     from matplotlib.collections import LineCollection, PatchCollection
     from matplotlib.patches import Circle
     gx, gy = goal_xy
@@ -58,11 +61,16 @@ def draw_scene(ax, pos, theta, n_shepherds, goal_xy, goal_radius, region_radius,
     ax.add_patch(Circle((gx, gy), region_radius, fill=False, ls='--', lw=0.9,
                         ec=GOAL_COLOUR))
     ax.add_patch(Circle((gx, gy), goal_radius, color=GOAL_COLOUR, alpha=0.85))
-    colours = [SHEPHERD_COLOUR] * n_shepherds + [SHEEP_COLOUR] * (len(pos) - n_shepherds)
+    rims = 'none'
+    if colours is None:
+        colours = [SHEPHERD_COLOUR] * n_shepherds + [SHEEP_COLOUR] * (len(pos) - n_shepherds)
+    else:
+        rims = ['k'] * n_shepherds + ['none'] * (len(pos) - n_shepherds)
     if limits is not None:       # keep robots visible on a wide view
         robot_radius = max(robot_radius, MIN_DISC * (limits[0][1] - limits[0][0]))
     discs = [Circle((x, y), robot_radius) for x, y in pos]
-    ax.add_collection(PatchCollection(discs, facecolor=colours, edgecolor='none'))
+    ax.add_collection(PatchCollection(discs, facecolor=colours, edgecolor=rims,
+                                      linewidth=1.0))
     ticks = [((x, y), (x + robot_radius * math.cos(t), y + robot_radius * math.sin(t)))
              for (x, y), t in zip(pos, theta)]
     ax.add_collection(LineCollection(ticks, colors='k', linewidths=0.4))

@@ -1,0 +1,330 @@
+"""The live view: a Foxglove WebSocket server fed by a running graph or a replayed bag.
+
+`LiveView(address)` serves the Foxglove WebSocket protocol (foxglove-sdk) on HOST:PORT and
+publishes
+
+* `/scene` (`foxglove.SceneUpdate`, see scene.py): robots, goal, goal region, sim time;
+* `/reading_counts` (JSON): tick, sim_time and how many shepherds read nothing, sheep,
+  shepherd, goal (and the 6-state readings), every tick: Fig. 4 live;
+* every ROS topic it is given (`/world_state`, `/shepherd_<i>/line_of_sight`,
+  `/trial_result`, ...) as a channel of schema encoding `ros2msg` (the `.msg` text with its
+  dependencies, as recording/bag.py writes it into bags) and message encoding `cdr`: the
+  bytes as published, so a layout works on live data and on recorded bags alike.
+
+`publish(topic, msgtype, cdr)` is the single entry: `RosTap` feeds it from a live graph
+(raw subscriptions on an existing rclpy node, every visible topic, QoS matched to the
+publishers), `shepherd replay --foxglove` from a bag. The scene and the counts are made
+from the `shepherd_msgs/msg/WorldState` messages that pass through. `close()` stops the
+server and frees the port.
+"""
+from __future__ import annotations
+
+import functools
+import sys
+import threading
+import time
+
+from shepherd_sim import paper
+from shepherd_sim.errors import ShepherdError
+
+DEFAULT_HOST = '127.0.0.1'
+DEFAULT_PORT = 8765
+DEFAULT_ADDRESS = f'{DEFAULT_HOST}:{DEFAULT_PORT}'
+SCENE_TOPIC = '/scene'
+COUNTS_TOPIC = '/reading_counts'
+WORLD_STATE_TYPE = 'shepherd_msgs/msg/WorldState'
+SKIPPED = ('/rosout', '/parameter_events')
+LAYOUT = 'src/shepherd_evolution/config/shepherd_layout.json'   # see recording/layout.py
+
+
+def parse_address(text: str, option: str = '--foxglove') -> tuple[str, int]:
+    """'[HOST:]PORT' -> (host, port); ShepherdError naming the value otherwise."""
+    host, sep, port = str(text).strip().rpartition(':')
+    if not sep:
+        host = DEFAULT_HOST
+    host = host.strip('[]') or DEFAULT_HOST
+    try:
+        number = int(port)
+    except ValueError:
+        number = -1
+    if not 0 <= number <= 65535:
+        raise ShepherdError(f'{option} {text!r}: expected [HOST:]PORT with PORT in 0..65535 '
+                            f'(default {DEFAULT_ADDRESS})')
+    return host, number
+
+
+def counts_schema() -> dict:
+    """JSON schema of the /reading_counts messages."""
+    props = {'tick': {'type': 'integer'}, 'sim_time': {'type': 'number'}}
+    props.update({name: {'type': 'integer'} for name in paper.READING_NAMES})
+    return {'type': 'object', 'title': 'shepherd.ReadingCounts', 'properties': props}
+
+
+class _Subscriptions:
+    """Server listener: which channels have at least one subscribed client."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.count: dict[str, int] = {}
+
+    def on_subscribe(self, client, channel):
+        with self.lock:
+            self.count[channel.topic] = self.count.get(channel.topic, 0) + 1
+
+    def on_unsubscribe(self, client, channel):
+        with self.lock:
+            self.count[channel.topic] = max(0, self.count.get(channel.topic, 0) - 1)
+
+    def watched(self, topic: str) -> bool:
+        with self.lock:
+            return self.count.get(topic, 0) > 0
+
+
+class LiveView:
+    """A Foxglove WebSocket server with the scene, the counts and raw ROS channels."""
+
+    def __init__(self, address: str = DEFAULT_ADDRESS, *, robot_radius: float = paper.r,
+                 frame_id: str = 'world', name: str = 'shepherd', option: str = '--foxglove'):
+        import foxglove
+        from foxglove.channels import SceneUpdateChannel
+
+        from .scene import SceneBuilder
+        host, port = parse_address(address, option)
+        self.context = foxglove.Context()
+        self.subscriptions = _Subscriptions()
+        try:
+            self.server = foxglove.start_server(name=name, host=host, port=port,
+                                                context=self.context,
+                                                server_listener=self.subscriptions)
+        except RuntimeError as exc:
+            reason = str(exc).split(':', 1)[-1].strip()
+            if 'in use' in reason:
+                reason = f'port {port} is already in use'
+            raise ShepherdError(f'{option} {host}:{port}: cannot serve the live view there '
+                                f'({reason}); choose another [HOST:]PORT') from None
+        self.host = host
+        self.scene_channel = SceneUpdateChannel(SCENE_TOPIC, context=self.context)
+        self.counts_channel = foxglove.Channel(COUNTS_TOPIC, schema=counts_schema(),
+                                               context=self.context)
+        self.builder = SceneBuilder(robot_radius, frame_id)
+        self.channels: dict[str, object] = {}
+        self.lock = threading.Lock()
+        self.states = 0           # world states turned into scenes
+        self.closed = False
+
+    @property
+    def port(self) -> int:
+        return self.server.port
+
+    @property
+    def url(self) -> str:
+        return f'ws://{self.host}:{self.port}'
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def channel(self, topic: str, msgtype: str):
+        """Return the ros2msg/cdr channel of a ROS topic (advertised on first use)."""
+        import foxglove
+
+        from .bag import message_definition, normalize_type
+        with self.lock:
+            ch = self.channels.get(topic)
+            if ch is None:
+                msgtype = normalize_type(msgtype)
+                schema = foxglove.Schema(name=msgtype, encoding='ros2msg',
+                                         data=message_definition(msgtype).encode())
+                ch = self.channels[topic] = foxglove.Channel(
+                    topic, schema=schema, message_encoding='cdr', context=self.context)
+            return ch
+
+    def publish(self, topic: str, msgtype: str, data: bytes, log_time: int | None = None):
+        """Forward one CDR message; a WorldState also updates the scene and the counts."""
+        if self.closed:
+            return
+        ch = self.channel(topic, msgtype)
+        ch.log(bytes(data), log_time=log_time)
+        if ch.schema_name() == WORLD_STATE_TYPE and (
+                self.scene_channel.has_sinks() or self.counts_channel.has_sinks()):
+            from rclpy.serialization import deserialize_message
+            from shepherd_msgs.msg import WorldState
+            self.show(deserialize_message(bytes(data), WorldState), log_time)
+
+    def show(self, state, log_time: int | None = None) -> None:
+        """Publish the scene and the reading counts of one world state."""
+        from .scene import reading_counts
+        self.scene_channel.log(self.builder.update(state), log_time=log_time)
+        self.counts_channel.log(reading_counts(state, paper.READING_NAMES), log_time=log_time)
+        self.states += 1
+
+    def wait_for_viewer(self, seconds: float, spin=time.sleep) -> bool:
+        """Wait up to `seconds` until a client subscribes to the scene; spin(dt) meanwhile."""
+        deadline = time.monotonic() + seconds
+        while not self.subscriptions.watched(SCENE_TOPIC):
+            if time.monotonic() >= deadline:
+                return False
+            spin(0.05)
+        return True
+
+    def new_session(self) -> None:
+        """Tell the clients that time starts over (a replay loop)."""
+        self.server.clear_session()
+
+    def close(self) -> None:
+        """Stop the server (idempotent); the port is free afterwards."""
+        if self.closed:
+            return
+        self.closed = True
+        for ch in [self.scene_channel, self.counts_channel, *self.channels.values()]:
+            ch.close()
+        self.server.stop()
+
+
+class RosTap:
+    """Forward every visible topic of a live graph to a LiveView, through `node`.
+
+    Topics are found by discovery every `period` s and subscribed raw (CDR), with a QoS that
+    matches their publishers (recording/bag.py), as the recorder does; hidden topics,
+    `/rosout` and `/parameter_events` are left out.
+    """
+
+    def __init__(self, node, view: LiveView, period: float = 0.25, depth: int = 1000):
+        self.node, self.view, self.depth = node, view, depth
+        self.subs: dict[str, object] = {}
+        self.discover()
+        self.timer = node.create_timer(period, self.discover)
+
+    def discover(self) -> None:
+        from .bag import BagError, is_hidden, matching_qos, message_class, offered_qos
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self.subs or not types or is_hidden(topic) or topic in SKIPPED:
+                continue
+            try:
+                cls = message_class(types[0])
+                self.view.channel(topic, types[0])
+            except BagError as exc:
+                self.node.get_logger().warning(f'live view: not showing {topic}: {exc}')
+                self.subs[topic] = None
+                continue
+            qos = matching_qos(offered_qos(self.node, topic), self.depth)
+            callback = functools.partial(self._forward, topic, types[0])
+            self.subs[topic] = self.node.create_subscription(cls, topic, callback, qos, raw=True)
+
+    def _forward(self, topic, msgtype, data):
+        self.view.publish(topic, msgtype, data)
+
+    def close(self) -> None:
+        for item in [self.timer, *self.subs.values()]:
+            if item is None:
+                continue
+            try:
+                if item is self.timer:
+                    self.node.destroy_timer(item)
+                else:
+                    self.node.destroy_subscription(item)
+            except Exception:  # already destroyed with the node
+                pass
+        self.subs = {}
+
+
+# --- `shepherd run --foxglove` -----------------------------------------------------------
+
+def add_live_arguments(group, *, wait: bool = True) -> None:
+    group.add_argument('--foxglove', nargs='?', const=DEFAULT_ADDRESS, default=None,
+                       metavar='[HOST:]PORT',
+                       help='serve a live view to the Foxglove app (WebSocket) on HOST:PORT '
+                            f'(default {DEFAULT_ADDRESS}; port 0: any free port)')
+    if wait:
+        group.add_argument('--foxglove-wait', type=float, default=0.0, metavar='S',
+                           help='with --foxglove: wait up to S s for a Foxglove client to '
+                                'subscribe to /scene before the trial starts (default: 0)')
+
+
+def announce(view: LiveView) -> None:
+    """Print where the live view is served, on one line of stdout."""
+    print(f'live view: {view.url} (Foxglove: Open connection > Foxglove WebSocket; layout '
+          f'{LAYOUT})', flush=True)
+
+
+class _LiveRun:
+    """The live view of `shepherd run`: started before the graph, fed by the SimClient."""
+
+    def __init__(self, view: LiveView | None, wait: float):
+        self.view, self.wait, self.tap = view, wait, None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.view is not None:
+            self.view.close()
+        return False
+
+    def attach(self, client) -> None:
+        """Forward the graph's topics through the client's node; wait for a viewer."""
+        if self.view is None:
+            return
+        self.tap = RosTap(client.node, self.view)
+        if self.wait > 0:
+            self.view.wait_for_viewer(self.wait, client.spin_for)
+
+
+def from_args(args, scenario) -> _LiveRun:
+    """Open the live view asked for by --foxglove (a no-op without it), before any node."""
+    wait = getattr(args, 'foxglove_wait', 0.0) or 0.0
+    if wait < 0:
+        raise ShepherdError(f'--foxglove-wait {wait} must be >= 0')
+    if args.foxglove is None:
+        return _LiveRun(None, 0.0)
+    view = LiveView(args.foxglove, robot_radius=scenario.world.robot_radius)
+    announce(view)
+    return _LiveRun(view, wait)
+
+
+# --- `shepherd replay --foxglove` --------------------------------------------------------
+
+class _Forward:
+    """A publisher look-alike for the replay loop: publish(cdr) goes to the live view."""
+
+    def __init__(self, view: LiveView, topic: str, msgtype: str):
+        self.view, self.topic, self.msgtype = view, topic, msgtype
+
+    def publish(self, data: bytes) -> None:
+        self.view.publish(self.topic, self.msgtype, data)
+
+
+def serve_replay(args, plan: dict, play) -> int:
+    """Replay a bag into a live view, without a ROS graph.
+
+    `play(path, sinks, rate, iter_messages)` paces the messages as `shepherd replay` does.
+    """
+    from .bag import iter_messages
+    if not args.rate > 0:
+        raise ShepherdError(f'--rate {args.rate} must be > 0')
+    wait = args.foxglove_wait
+    if wait < 0:
+        raise ShepherdError(f'--foxglove-wait {wait} must be >= 0')
+    with LiveView(args.foxglove) as view:
+        announce(view)
+        sinks = {name: _Forward(view, name, t.msgtype) for name, t in plan.items()}
+        for sink in sinks.values():
+            view.channel(sink.topic, sink.msgtype)       # advertise before the first message
+        if wait > 0:
+            view.wait_for_viewer(wait)
+        else:
+            time.sleep(args.delay)
+        total = sum(t.count for t in plan.values())
+        print(f'shepherd replay: {total} messages on {len(sinks)} topics to {view.url}, at '
+              f'{args.rate:g}x{" (looping)" if args.loop else ""}', file=sys.stderr, flush=True)
+        sent = 0
+        while True:
+            sent += play(args.file, sinks, args.rate, iter_messages)
+            if not args.loop:
+                break
+            view.new_session()
+        print(f'shepherd replay: sent {sent} messages', file=sys.stderr)
+    return 0

@@ -1,0 +1,79 @@
+"""A minimal Foxglove WebSocket protocol client for the live-view tests.
+
+The Foxglove SDK names the protocol `foxglove.sdk.v1` in the WebSocket handshake (the
+messages are those of `foxglove.websocket.v1`, which its server no longer accepts as a
+name: it answers 400).
+
+It connects with the `websockets` package, collects the channel advertisements, subscribes
+to the topics asked for once all of them are advertised (in the order given), and keeps
+every message data frame until the server closes the connection.
+"""
+from __future__ import annotations
+
+import asyncio
+import base64
+from dataclasses import dataclass, field
+import json
+import struct
+
+SUBPROTOCOL = 'foxglove.sdk.v1'
+MESSAGE_DATA = 0x01        # binary opcode: subscription id u32, log time u64, payload
+
+
+@dataclass
+class Capture:
+    server_info: dict = field(default_factory=dict)
+    channels: dict = field(default_factory=dict)            # topic -> advertised channel
+    messages: dict = field(default_factory=dict)            # topic -> [(log_time, payload)]
+
+
+async def _watch(url: str, topics: list[str], timeout: float) -> Capture:
+    import websockets
+    cap = Capture()
+    subs: dict[int, str] = {}
+    async with websockets.connect(url, subprotocols=[SUBPROTOCOL], max_size=None,
+                                  open_timeout=timeout) as ws:
+        assert ws.subprotocol == SUBPROTOCOL
+        try:
+            async with asyncio.timeout(timeout):
+                async for frame in ws:
+                    if isinstance(frame, str):
+                        msg = json.loads(frame)
+                        if msg['op'] == 'serverInfo':
+                            cap.server_info = msg
+                        elif msg['op'] == 'advertise':
+                            for ch in msg['channels']:
+                                cap.channels[ch['topic']] = ch
+                            if not subs and all(t in cap.channels for t in topics):
+                                subs = {k + 1: t for k, t in enumerate(topics)}
+                                await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                                    {'id': k, 'channelId': cap.channels[t]['id']}
+                                    for k, t in subs.items()]}))
+                    elif frame[0] == MESSAGE_DATA:
+                        sub, log_time = struct.unpack_from('<IQ', frame, 1)
+                        cap.messages.setdefault(subs[sub], []).append((log_time, frame[13:]))
+        except websockets.ConnectionClosed:
+            pass
+    return cap
+
+
+def watch(url: str, topics: list[str], timeout: float = 120.0) -> Capture:
+    """Subscribe to `topics` and collect their messages until the server goes away."""
+    return asyncio.run(_watch(url, topics, timeout))
+
+
+def protobuf_class(channel: dict):
+    """The protobuf message class of an advertised protobuf channel (from its schema)."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+    assert channel['encoding'] == 'protobuf'
+    files = descriptor_pb2.FileDescriptorSet.FromString(base64.b64decode(channel['schema']))
+    pool = descriptor_pool.DescriptorPool()
+    pending, added = list(files.file), set()
+    while pending:                       # dependencies first
+        ready = [f for f in pending if all(d in added for d in f.dependency)]
+        assert ready, 'the schema has unresolvable imports'
+        for f in ready:
+            pool.Add(f)
+            added.add(f.name)
+            pending.remove(f)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(channel['schemaName']))

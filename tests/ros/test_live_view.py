@@ -1,0 +1,180 @@
+"""The live view (`--foxglove`) seen by a real Foxglove WebSocket client; animations.
+
+`shepherd run --foxglove 127.0.0.1:0` serves on an ephemeral port and prints it; the client
+subscribes to `/world_state` and `/scene` and decodes both (CDR with the ros2msg schema,
+protobuf with the advertised descriptor set). Their poses must be the in-process engine's
+for the same tick, the server must go away with the run and leave the port free.
+"""
+import math
+import re
+import socket
+import subprocess
+
+from PIL import Image
+import pytest
+
+from shepherd_sim.config import ScenarioConfig
+
+from .foxglove_client import protobuf_class, watch
+
+SCENARIO = dict(n_shepherds=3, n_sheep=5, duration=10.0)
+SEED = 2
+
+
+def _start(argv, env):
+    """Popen a command that announces `live view: ws://HOST:PORT`; return (proc, url)."""
+    proc = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        m = re.match(r'live view: (ws://[\d.]+:(\d+)) ', line)
+        if m:
+            return proc, m.group(1), int(m.group(2)), lines
+    proc.wait(timeout=30)
+    pytest.fail(f'no live view announced: {"".join(lines)} {proc.stderr.read()}')
+
+
+def _finish(proc, lines, timeout=180):
+    out, err = proc.communicate(timeout=timeout)
+    assert proc.returncode == 0, err
+    return ''.join(lines) + out, err
+
+
+def _port_is_free(port):
+    with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        s.bind(('127.0.0.1', port))
+    return True
+
+
+def _world_states(capture, topic):
+    from rclpy.serialization import deserialize_message
+    from shepherd_msgs.msg import WorldState
+    return {m.tick: m for m in (deserialize_message(data, WorldState)
+                                for _, data in capture.messages.get(topic, []))}
+
+
+def _scenes(capture):
+    cls = protobuf_class(capture.channels['/scene'])
+    out = {}
+    for _, data in capture.messages.get('/scene', []):
+        update = cls.FromString(data)
+        robots = {e.id: e for e in update.entities}['robots']
+        tick = int({kv.key: kv.value for kv in robots.metadata}['tick'])
+        out[tick] = robots
+    return out
+
+
+def _check_scene(robots, n_agents, pos, theta):
+    discs = list(robots.cylinders)[:n_agents]
+    for k, disc in enumerate(discs):
+        p, q = disc.pose.position, disc.pose.orientation
+        assert (p.x, p.y) == (pos[k, 0], pos[k, 1])
+        yaw = 2 * math.atan2(q.z, q.w)
+        assert math.isclose(math.remainder(yaw - theta[k], 2 * math.pi), 0.0, abs_tol=1e-9)
+    assert len(robots.arrows) == n_agents
+    assert len(robots.cylinders) == n_agents + SCENARIO['n_shepherds']     # + reading caps
+
+
+def test_run_streams_the_trial_to_a_foxglove_client(ros_env, ref, tmp_path):
+    ns = f'live_{ros_env.domain_id}'
+    bag, gif = tmp_path / 'trial.mcap', tmp_path / 'trial.gif'
+    argv = ['shepherd', 'run', '--shepherds', '3', '--sheep', '5', '--duration', '10',
+            '--seed', str(SEED), '--namespace', ns, '--foxglove', '127.0.0.1:0',
+            '--foxglove-wait', '60', '--record', str(bag), '--animate', str(gif),
+            '--frame-step', '1']
+    proc, url, port, lines = _start(argv, ros_env.env)
+    state_topic = f'/{ns}/world_state'
+    try:
+        capture = watch(url, [state_topic, f'/{ns}/trial_result', '/reading_counts', '/scene'])
+        out, err = _finish(proc, lines)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert _port_is_free(port)               # the server went away with the run
+
+    ch = capture.channels[state_topic]
+    assert (ch['encoding'], ch['schemaEncoding'], ch['schemaName']) == \
+        ('cdr', 'ros2msg', 'shepherd_msgs/msg/WorldState')
+    assert 'float64[] x' in ch['schema'] and 'MSG: builtin_interfaces/Time' in ch['schema']
+    assert f'/{ns}/shepherd_0/line_of_sight' in capture.channels
+    scn = ScenarioConfig(**SCENARIO)
+    _, outcome, expected = ref.trial(scn, SEED)
+    states = _world_states(capture, state_topic)
+    scenes = _scenes(capture)
+    assert max(states) == scn.ticks and len(scenes) > scn.ticks // 2
+    for tick, msg in states.items():
+        ref.state_equal(msg, *expected[tick])
+    for tick, robots in scenes.items():
+        _check_scene(robots, scn.n_agents, *expected[tick])
+    counts = capture.messages['/reading_counts']
+    assert len(counts) == len(scenes)
+    from rclpy.serialization import deserialize_message
+    from shepherd_msgs.msg import TrialResult
+    result = deserialize_message(capture.messages[f'/{ns}/trial_result'][-1][1], TrialResult)
+    assert result.fitness == outcome.fitness
+    assert f'fitness F = {outcome.fitness:.6g} ' in out
+
+    frames = Image.open(gif).n_frames
+    assert frames == 11                     # t = 0, 1, ..., 10 s
+    replayed = tmp_path / 'replayed.gif'
+    done = subprocess.run(['shepherd', 'animate', str(bag), str(replayed), '--frame-step', '1',
+                           '--no-progress'], env=ros_env.env, capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert Image.open(replayed).n_frames == frames
+
+    # The recording, replayed into a live view: the same world states, the same scenes.
+    proc, url, port, lines = _start(['shepherd', 'replay', str(bag), '--rate', '20',
+                                     '--foxglove', '127.0.0.1:0', '--foxglove-wait', '60'],
+                                    ros_env.env)
+    try:
+        again = watch(url, [state_topic, '/scene'])
+        _finish(proc, lines)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert _port_is_free(port)
+    replayed_states = _world_states(again, state_topic)
+    assert set(replayed_states) <= set(expected) and len(replayed_states) > scn.ticks // 2
+    for tick, msg in replayed_states.items():
+        ref.state_equal(msg, *expected[tick])
+    for tick, robots in _scenes(again).items():
+        _check_scene(robots, scn.n_agents, *expected[tick])
+
+
+@pytest.mark.parametrize('command', [['run', '--shepherds', '2', '--duration', '1'],
+                                     ['replay', 'missing-is-checked-later.mcap']])
+def test_a_port_in_use_is_a_one_line_error(ros_env, command, tmp_path):
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        s.listen()
+        port = s.getsockname()[1]
+        if command[0] == 'replay':
+            bag = tmp_path / 'b.mcap'
+            _tiny_bag(bag)
+            command = ['replay', str(bag)]
+        done = subprocess.run(['shepherd', *command, '--foxglove', f'127.0.0.1:{port}'],
+                              env=ros_env.env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.startswith(f'shepherd {command[0]}: --foxglove 127.0.0.1:{port}: ')
+    assert 'in use' in done.stderr and done.stderr.count('\n') == 1, done.stderr
+
+
+def test_bad_addresses_are_rejected(ros_env):
+    for value in ('127.0.0.1:99999', 'host:port'):
+        done = subprocess.run(['shepherd', 'run', '--foxglove', value], env=ros_env.env,
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2 and 'expected [HOST:]PORT' in done.stderr, done.stderr
+        assert done.stderr.count('\n') == 1
+
+
+def _tiny_bag(path):
+    from shepherd_msgs.msg import WorldState
+
+    from shepherd_evolution.recording.bag import BagWriter
+    with BagWriter(path) as w:
+        w.add_topic('/world_state', 'shepherd_msgs/msg/WorldState')
+        w.write_message('/world_state', WorldState(tick=0), 1)
+
