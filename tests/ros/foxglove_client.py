@@ -64,9 +64,14 @@ def watch(url: str, topics: list[str], timeout: float = 120.0) -> Capture:
 
 def protobuf_class(channel: dict):
     """The protobuf message class of an advertised protobuf channel (from its schema)."""
-    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
     assert channel['encoding'] == 'protobuf'
-    files = descriptor_pb2.FileDescriptorSet.FromString(base64.b64decode(channel['schema']))
+    return message_class(base64.b64decode(channel['schema']), channel['schemaName'])
+
+
+def message_class(descriptor_set: bytes, name: str):
+    """The protobuf message class `name` of a serialized FileDescriptorSet."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+    files = descriptor_pb2.FileDescriptorSet.FromString(descriptor_set)
     pool = descriptor_pool.DescriptorPool()
     pending, added = list(files.file), set()
     while pending:                       # dependencies first
@@ -76,4 +81,4 @@ def protobuf_class(channel: dict):
             pool.Add(f)
             added.add(f.name)
             pending.remove(f)
-    return message_factory.GetMessageClass(pool.FindMessageTypeByName(channel['schemaName']))
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(name))

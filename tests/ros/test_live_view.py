@@ -10,6 +10,7 @@ import re
 import socket
 import subprocess
 
+import numpy as np
 from PIL import Image
 import pytest
 
@@ -66,7 +67,7 @@ def _scenes(capture):
     return out
 
 
-def _check_scene(robots, n_agents, pos, theta):
+def _check_scene(robots, n_agents, pos, theta, n_shepherds=SCENARIO['n_shepherds']):
     discs = list(robots.cylinders)[:n_agents]
     for k, disc in enumerate(discs):
         p, q = disc.pose.position, disc.pose.orientation
@@ -74,7 +75,7 @@ def _check_scene(robots, n_agents, pos, theta):
         yaw = 2 * math.atan2(q.z, q.w)
         assert math.isclose(math.remainder(yaw - theta[k], 2 * math.pi), 0.0, abs_tol=1e-9)
     assert len(robots.arrows) == n_agents
-    assert len(robots.cylinders) == n_agents + SCENARIO['n_shepherds']     # + reading caps
+    assert len(robots.cylinders) == n_agents + n_shepherds     # + a reading cap each
 
 
 def test_run_streams_the_trial_to_a_foxglove_client(ros_env, ref, tmp_path):
@@ -178,3 +179,60 @@ def _tiny_bag(path):
         w.add_topic('/world_state', 'shepherd_msgs/msg/WorldState')
         w.write_message('/world_state', WorldState(tick=0), 1)
 
+
+
+def test_scene_of_one_state_draws_robots_readings_goal_and_time():
+    from types import SimpleNamespace
+
+    from foxglove.messages import SceneUpdate
+    from matplotlib.colors import to_rgba
+
+    from shepherd_evolution.analysis.figures import style
+    from shepherd_evolution.recording.scene import reading_counts, SceneBuilder
+    from shepherd_sim import paper
+
+    from .foxglove_client import message_class
+    state = SimpleNamespace(tick=37, sim_time=3.7, x=[0.5, 1.0, 2.0, 2.5], y=[0.0, 1.0, -1.0, 0.2],
+                            theta=[0.0, 1.0, -2.0, 3.0], kind=[0, 0, 1, 1], reading=[2, 3],
+                            goal_x=0.25, goal_y=-0.5, goal_radius=0.222, goal_region_radius=1.0)
+    schema = SceneUpdate.get_schema()
+    update = message_class(schema.data, schema.name).FromString(
+        SceneBuilder(paper.r).update(state).encode())
+    entities = {e.id: e for e in update.entities}
+    robots, goal, clock = entities['robots'], entities['goal'], entities['sim_time']
+    _check_scene(robots, 4, np.column_stack([state.x, state.y]), state.theta, n_shepherds=2)
+
+    def colour(c):
+        return (c.r, c.g, c.b)
+    assert [colour(c.color) for c in robots.cylinders[:4]] == [
+        to_rgba(style.SHEPHERD_COLOUR)[:3]] * 2 + [to_rgba(style.SHEEP_COLOUR)[:3]] * 2
+    caps = robots.cylinders[4:]                         # one per shepherd, its reading
+    assert [colour(c.color) for c in caps] == [to_rgba(style.READING_COLOURS[r])[:3]
+                                              for r in state.reading]
+    assert [(c.pose.position.x, c.pose.position.y) for c in caps] == [(0.5, 0.0), (1.0, 1.0)]
+    disc, region = goal.cylinders[0], goal.lines[0]
+    assert (disc.pose.position.x, disc.pose.position.y, disc.size.x) == (0.25, -0.5, 0.444)
+    radii = {round(math.hypot(p.x - 0.25, p.y + 0.5), 12) for p in region.points}
+    assert radii == {1.0} and len(region.points) % 2 == 0    # a dashed circle: a line list
+    assert '3.7 s' in clock.texts[0].text and 'tick 37' in clock.texts[0].text
+    assert (update.entities[0].timestamp.seconds, update.entities[0].timestamp.nanos) == \
+        (3, 700000000)
+    counts = reading_counts(state, paper.READING_NAMES)
+    assert counts['shepherd'] == 1 and counts['goal'] == 1 and counts['nothing'] == 0
+
+
+def test_shipped_layout_is_the_generated_one_and_shows_the_live_topics():
+    import json
+    from pathlib import Path
+
+    from shepherd_evolution.recording import layout, live_view
+    from shepherd_sim import paper
+    shipped = Path(__file__).resolve().parents[2] / layout.SHIPPED
+    assert shipped.read_text() == layout.layout_json(), \
+        'run: python -m shepherd_evolution.recording.layout'
+    text = json.dumps(json.loads(shipped.read_text()))
+    assert live_view.SCENE_TOPIC in text and layout.TRIAL_RESULT in text
+    for name in paper.READING_NAMES:
+        assert f'{live_view.COUNTS_TOPIC}.{name}' in text
+    panels = [m for m in ('"ThreeDee"', '"Plot"', '"RawMessages"') if m in text]
+    assert len(panels) == 3

@@ -18,7 +18,7 @@ HEADER = ['| parameter | default | unit | meaning |', '|---|---|---|---|']
 
 
 def format_value(value) -> str:
-    """A default as a ROS parameter file spells it (YAML: true, .inf, 0.5, '')."""
+    """Spell a default as a ROS parameter file does (YAML: true, .inf, 0.5, '')."""
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, float) and math.isinf(value):
