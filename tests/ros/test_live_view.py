@@ -236,3 +236,23 @@ def test_shipped_layout_is_the_generated_one_and_shows_the_live_topics():
         assert f'{live_view.COUNTS_TOPIC}.{name}' in text
     panels = [m for m in ('"ThreeDee"', '"Plot"', '"RawMessages"') if m in text]
     assert len(panels) == 3
+
+
+def test_animation_errors_are_one_line(ros_env, tmp_path):
+    from shepherd_msgs.msg import TrialResult
+
+    from shepherd_evolution.recording.bag import BagWriter
+    no_states = tmp_path / 'results.mcap'
+    with BagWriter(no_states) as w:
+        w.add_topic('/trial_result', 'shepherd_msgs/msg/TrialResult')
+        w.write_message('/trial_result', TrialResult(), 1)
+    for argv, needle in (
+            (['run', '--animate', 'trial.png'], "'trial.png': the file name must end in .gif"),
+            (['run', '--animate', 'a.gif', '--fps', '0'], '--fps 0 must be > 0'),
+            (['animate', str(tmp_path / 'none.mcap'), 'a.gif'], 'no such bag'),
+            (['animate', str(no_states), 'a.gif'], 'no shepherd_msgs/WorldState messages')):
+        done = subprocess.run(['shepherd', *argv], env=ros_env.env, capture_output=True,
+                              text=True, timeout=60, cwd=tmp_path)
+        assert done.returncode == 2 and needle in done.stderr, (argv, done.stderr)
+        assert done.stderr.count('\n') == 1
+    assert not list(tmp_path.glob('*.gif'))

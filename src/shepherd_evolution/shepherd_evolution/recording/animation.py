@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 import sys
+import textwrap
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from shepherd_sim.errors import ConfigError, ShepherdError
 
 FORMATS = ('.gif', '.mp4')
 SAMPLE = 1.0               # s of sim time between the states kept for trails
+TITLE_WIDTH = 60           # characters per title line
 
 
 @dataclass
@@ -189,14 +191,15 @@ def _draw(ax, frames, times, i, trail, limits, robot_radius, title):
             ax.add_collection(LineCollection(path, colors=kinds, linewidths=0.6, alpha=0.45))
     style.draw_scene(ax, f.pos, f.theta, m, f.goal, f.goal_radius, f.region_radius,
                      robot_radius, limits=limits, colours=colours)
-    ax.set_title(f'{title + chr(10) if title else ""}t = {f.time:6.0f} s', fontsize=8)
+    head = textwrap.fill(title, TITLE_WIDTH) + '\n' if title else ''
+    ax.set_title(f'{head}t = {f.time:6.0f} s', fontsize=8)
     names = paper.READING_NAMES[:max(4, int(f.reading.max()) + 1 if len(f.reading) else 4)]
     handles = [Patch(facecolor=style.READING_COLOURS[k], edgecolor='k',
                      label=name.replace('_', ' + ')) for k, name in enumerate(names)]
     ax.legend(handles=handles, title='shepherd sees', loc='upper center', fontsize=6,
               title_fontsize=6, ncol=len(handles), bbox_to_anchor=(0.5, 0.0), frameon=False,
               handlelength=1.0, columnspacing=0.8)
-    ax.figure.subplots_adjust(left=0.03, right=0.97, top=0.9, bottom=0.1)
+    ax.figure.subplots_adjust(left=0.03, right=0.97, top=0.87, bottom=0.1)
 
 
 def _one_line(exc) -> str:

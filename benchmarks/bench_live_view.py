@@ -1,0 +1,106 @@
+"""Cost of the live view per world state: scene, counts and CDR forwarding, watched or not.
+
+    source scripts/env.sh && python benchmarks/bench_live_view.py [--states 1500] [--rounds 3]
+
+Serializes --states WorldState messages of one in-process trial (paper defaults: m = 10,
+n = 20) and pushes them through `LiveView.publish`, as `shepherd run --foxglove` does for
+every tick: once with a WebSocket client subscribed to /scene, /reading_counts and
+/world_state (the client runs in a thread and drains its socket), once with nobody
+connected. The two are interleaved for --rounds rounds; the medians and their ratio are
+printed, with the share of a tick this costs at the lockstep rate given by --ticks-per-s.
+"""
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import statistics
+import threading
+import time
+
+SUBPROTOCOL = 'foxglove.sdk.v1'
+
+
+def states(n: int, seed: int = 1) -> list[bytes]:
+    from rclpy.serialization import serialize_message
+    from shepherd_controller.presets import load_controller
+    from shepherd_sim import conversions
+    from shepherd_sim.config import ScenarioConfig
+    from shepherd_sim.controller_table import as_table
+    from shepherd_sim.world import World
+    scn = ScenarioConfig()
+    world = World(scn, seed)
+    table = as_table(load_controller('table1').values, scn.sensor_states)
+    out = []
+    while len(out) < n and not world.done:
+        readings = world.readings()
+        world.step(table[readings])
+        stamp = conversions.time_msg(conversions.tick_ns(world.tick, scn.world.control_period))
+        out.append(serialize_message(conversions.world_state_msg(world, readings, stamp)))
+    return out
+
+
+def client(url: str, topics: list[str], ready: threading.Event, stop: threading.Event):
+    import websockets
+
+    async def run():
+        async with websockets.connect(url, subprotocols=[SUBPROTOCOL], max_size=None) as ws:
+            channels = {}
+            while not stop.is_set():
+                try:
+                    frame = await asyncio.wait_for(ws.recv(), 0.1)
+                except asyncio.TimeoutError:
+                    continue
+                if isinstance(frame, str):
+                    msg = json.loads(frame)
+                    if msg['op'] == 'advertise':
+                        channels.update({c['topic']: c['id'] for c in msg['channels']})
+                        if all(t in channels for t in topics) and not ready.is_set():
+                            await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                                {'id': k, 'channelId': channels[t]} for k, t in
+                                enumerate(topics)]}))
+                            await asyncio.sleep(0.5)
+                            ready.set()
+    asyncio.run(run())
+
+
+def timed(view, data: list[bytes]) -> float:
+    t0 = time.perf_counter()
+    for raw in data:
+        view.publish('/world_state', 'shepherd_msgs/msg/WorldState', raw)
+    return (time.perf_counter() - t0) / len(data)
+
+
+def main(argv=None) -> int:
+    from shepherd_evolution.recording.live_view import COUNTS_TOPIC, LiveView, SCENE_TOPIC
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument('--states', type=int, default=1500)
+    p.add_argument('--rounds', type=int, default=3)
+    p.add_argument('--ticks-per-s', type=float, default=500.0,
+                   help='lockstep rate to compare with (README: about 550 with the container)')
+    args = p.parse_args(argv)
+    data = states(args.states)
+    watched, alone = [], []
+    for _ in range(args.rounds):
+        with LiveView('127.0.0.1:0') as view:
+            view.channel('/world_state', 'shepherd_msgs/msg/WorldState')
+            ready, stop = threading.Event(), threading.Event()
+            t = threading.Thread(target=client, args=(
+                view.url, [SCENE_TOPIC, COUNTS_TOPIC, '/world_state'], ready, stop))
+            t.start()
+            ready.wait(30)
+            watched.append(timed(view, data))
+            stop.set()
+            t.join()
+        with LiveView('127.0.0.1:0') as view:
+            alone.append(timed(view, data))
+    w, a = statistics.median(watched), statistics.median(alone)
+    print(f'watched: {1e6 * w:8.1f} us per world state ({1 / w:7.0f} states/s)')
+    print(f'  alone: {1e6 * a:8.1f} us per world state ({1 / a:7.0f} states/s)')
+    print(f'watched / alone = {w / a:.1f}; watched at {args.ticks_per_s:g} ticks/s: '
+          f'{100 * w * args.ticks_per_s:.0f} % of one core')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
