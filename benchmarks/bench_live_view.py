@@ -6,8 +6,10 @@ Serializes --states WorldState messages of one in-process trial (paper defaults:
 n = 20) and pushes them through `LiveView.publish`, as `shepherd run --foxglove` does for
 every tick: once with a WebSocket client subscribed to /scene, /reading_counts and
 /world_state (the client runs in a thread and drains its socket), once with nobody
-connected. The two are interleaved for --rounds rounds; the medians and their ratio are
-printed, with the share of a tick this costs at the lockstep rate given by --ticks-per-s.
+connected. CPU time of the process (all threads, the server's included) is measured, so the
+numbers hold on a busy machine. The two are interleaved for --rounds rounds; the medians and
+their ratio are printed, with the share of a core this takes at the lockstep rate given by
+--ticks-per-s. The client runs in this process too: its CPU time is counted as well.
 """
 from __future__ import annotations
 
@@ -65,10 +67,12 @@ def client(url: str, topics: list[str], ready: threading.Event, stop: threading.
 
 
 def timed(view, data: list[bytes]) -> float:
-    t0 = time.perf_counter()
+    """CPU seconds of this process (every thread, the server's too) per world state."""
+    t0 = time.process_time()
     for raw in data:
         view.publish('/world_state', 'shepherd_msgs/msg/WorldState', raw)
-    return (time.perf_counter() - t0) / len(data)
+    time.sleep(0.2)                                  # let the server send what is queued
+    return (time.process_time() - t0) / len(data)
 
 
 def main(argv=None) -> int:
@@ -95,8 +99,8 @@ def main(argv=None) -> int:
         with LiveView('127.0.0.1:0') as view:
             alone.append(timed(view, data))
     w, a = statistics.median(watched), statistics.median(alone)
-    print(f'watched: {1e6 * w:8.1f} us per world state ({1 / w:7.0f} states/s)')
-    print(f'  alone: {1e6 * a:8.1f} us per world state ({1 / a:7.0f} states/s)')
+    print(f'watched: {1e6 * w:8.1f} us CPU per world state ({1 / w:7.0f} states/s)')
+    print(f'  alone: {1e6 * a:8.1f} us CPU per world state ({1 / a:7.0f} states/s)')
     print(f'watched / alone = {w / a:.1f}; watched at {args.ticks_per_s:g} ticks/s: '
           f'{100 * w * args.ticks_per_s:.0f} % of one core')
     return 0

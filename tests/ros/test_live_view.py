@@ -5,6 +5,7 @@ subscribes to `/world_state` and `/scene` and decodes both (CDR with the ros2msg
 protobuf with the advertised descriptor set). Their poses must be the in-process engine's
 for the same tick, the server must go away with the run and leave the port free.
 """
+import json
 import math
 import re
 import socket
@@ -14,6 +15,7 @@ import numpy as np
 from PIL import Image
 import pytest
 
+from shepherd_sim import paper
 from shepherd_sim.config import ScenarioConfig
 
 from .foxglove_client import protobuf_class, watch
@@ -109,8 +111,12 @@ def test_run_streams_the_trial_to_a_foxglove_client(ros_env, ref, tmp_path):
         ref.state_equal(msg, *expected[tick])
     for tick, robots in scenes.items():
         _check_scene(robots, scn.n_agents, *expected[tick])
-    counts = capture.messages['/reading_counts']
-    assert len(counts) == len(scenes)
+    counts = [json.loads(data) for _, data in capture.messages['/reading_counts']]
+    assert len(counts) == len(capture.messages['/scene'])     # both from each world state
+    for c in counts:
+        readings = list(states[c['tick']].reading)
+        assert [c[name] for name in paper.READING_NAMES] == [
+            readings.count(k) for k in range(len(paper.READING_NAMES))]
     from rclpy.serialization import deserialize_message
     from shepherd_msgs.msg import TrialResult
     result = deserialize_message(capture.messages[f'/{ns}/trial_result'][-1][1], TrialResult)
@@ -189,7 +195,6 @@ def test_scene_of_one_state_draws_robots_readings_goal_and_time():
 
     from shepherd_evolution.analysis.figures import style
     from shepherd_evolution.recording.scene import reading_counts, SceneBuilder
-    from shepherd_sim import paper
 
     from .foxglove_client import message_class
     state = SimpleNamespace(tick=37, sim_time=3.7, x=[0.5, 1.0, 2.0, 2.5], y=[0.0, 1.0, -1.0, 0.2],
@@ -222,11 +227,9 @@ def test_scene_of_one_state_draws_robots_readings_goal_and_time():
 
 
 def test_shipped_layout_is_the_generated_one_and_shows_the_live_topics():
-    import json
     from pathlib import Path
 
     from shepherd_evolution.recording import layout, live_view
-    from shepherd_sim import paper
     shipped = Path(__file__).resolve().parents[2] / layout.SHIPPED
     assert shipped.read_text() == layout.layout_json(), \
         'run: python -m shepherd_evolution.recording.layout'

@@ -11,6 +11,10 @@ from __future__ import annotations
 
 import math
 
+from foxglove.messages import (ArrowPrimitive, Color, CylinderPrimitive, KeyValuePair,
+                               LinePrimitive, LinePrimitiveLineType, Point3, Pose, Quaternion,
+                               SceneEntity, SceneUpdate, TextPrimitive, Timestamp, Vector3)
+
 from ..analysis.figures import style
 
 DISC_HEIGHT = 0.01         # m
@@ -22,7 +26,6 @@ KIND_SHEPHERD = 0          # shepherd_msgs/WorldState.KIND_SHEPHERD
 
 def rgba(name: str, alpha: float = 1.0):
     """Convert a matplotlib colour name into a foxglove Color."""
-    from foxglove.messages import Color
     from matplotlib.colors import to_rgba
     r, g, b, _ = to_rgba(name)
     return Color(r=r, g=g, b=b, a=alpha)
@@ -40,10 +43,10 @@ class SceneBuilder:
         self.region = rgba(style.GOAL_COLOUR)
         self.arrow = rgba('black')
         self.text = rgba('black')
+        self._region_key, self._region_line = None, None
 
     def update(self, state):
         """Return the SceneUpdate of one world state."""
-        from foxglove.messages import KeyValuePair, SceneEntity, SceneUpdate, Timestamp
         sec = math.floor(state.sim_time)
         stamp = Timestamp(sec=int(sec), nsec=int(round((state.sim_time - sec) * 1e9)) % 10 ** 9)
         cylinders, arrows = self._robots(state)
@@ -58,7 +61,6 @@ class SceneBuilder:
         ])
 
     def _robots(self, state):
-        from foxglove.messages import ArrowPrimitive, CylinderPrimitive, Vector3
         r = self.radius
         size = Vector3(x=2 * r, y=2 * r, z=DISC_HEIGHT)
         cap = Vector3(x=2 * CAP_SCALE * r, y=2 * CAP_SCALE * r, z=DISC_HEIGHT)
@@ -82,26 +84,27 @@ class SceneBuilder:
         return cylinders + caps, arrows
 
     def _goal_disc(self, state):
-        from foxglove.messages import CylinderPrimitive, Vector3
         d = 2 * float(state.goal_radius)
         return CylinderPrimitive(pose=pose(state.goal_x, state.goal_y, DISC_HEIGHT / 4, 0.0),
                                  size=Vector3(x=d, y=d, z=DISC_HEIGHT / 2), bottom_scale=1.0,
                                  top_scale=1.0, color=self.goal)
 
     def _region(self, state):
-        from foxglove.messages import LinePrimitive, LinePrimitiveLineType, Point3
-        rr = float(state.goal_region_radius)
-        points = []
-        for k in range(DASHES):     # each dash covers half of its 1/DASHES of the circle
-            for a in (2 * math.pi * k / DASHES, 2 * math.pi * (k + 0.5) / DASHES):
-                points.append(Point3(x=state.goal_x + rr * math.cos(a),
-                                     y=state.goal_y + rr * math.sin(a), z=0.0))
-        return LinePrimitive(type=LinePrimitiveLineType.LineList, pose=pose(0, 0, 0, 0),
-                             thickness=2.0, scale_invariant=True, points=points,
-                             color=self.region)
+        key = (float(state.goal_x), float(state.goal_y), float(state.goal_region_radius))
+        if self._region_key != key:             # the goal moves only on a dynamic-goal path
+            gx, gy, rr = key
+            points = []
+            for k in range(DASHES):     # each dash covers half of its 1/DASHES of the circle
+                for a in (2 * math.pi * k / DASHES, 2 * math.pi * (k + 0.5) / DASHES):
+                    points.append(Point3(x=gx + rr * math.cos(a), y=gy + rr * math.sin(a),
+                                         z=0.0))
+            self._region_line = LinePrimitive(
+                type=LinePrimitiveLineType.LineList, pose=pose(0, 0, 0, 0), thickness=2.0,
+                scale_invariant=True, points=points, color=self.region)
+            self._region_key = key
+        return self._region_line
 
     def _clock(self, state):
-        from foxglove.messages import TextPrimitive
         rr = float(state.goal_region_radius)
         return TextPrimitive(pose=pose(state.goal_x, state.goal_y + rr + 0.3, 0.0, 0.0),
                              billboard=True, font_size=18.0, scale_invariant=True,
@@ -111,7 +114,6 @@ class SceneBuilder:
 
 def pose(x, y, z, theta):
     """Return a foxglove Pose at (x, y, z) m, turned by theta rad about +z."""
-    from foxglove.messages import Pose, Quaternion, Vector3
     return Pose(position=Vector3(x=float(x), y=float(y), z=float(z)),
                 orientation=Quaternion(x=0.0, y=0.0, z=math.sin(theta / 2),
                                        w=math.cos(theta / 2)))
