@@ -131,6 +131,14 @@ def test_run_streams_the_trial_to_a_foxglove_client(ros_env, ref, tmp_path):
                           timeout=120)
     assert done.returncode == 0, done.stderr
     assert Image.open(replayed).n_frames == frames
+    mp4 = tmp_path / 'replayed.mp4'
+    done = subprocess.run(['shepherd', 'animate', str(bag), str(mp4), '--frame-step', '2',
+                           '--fps', '10', '--no-progress'], env=ros_env.env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    import imageio.v2 as imageio
+    reader = imageio.get_reader(str(mp4))
+    assert (reader.count_frames(), reader.get_meta_data()['fps']) == (6, 10.0)  # 0, 2, ..., 10 s
 
     # The recording, replayed into a live view: the same world states, the same scenes.
     proc, url, port, lines = _start(['shepherd', 'replay', str(bag), '--rate', '20',
