@@ -1,6 +1,7 @@
 """The Foxglove layout of the live view, built with the SDK's layout types (foxglove.layouts).
 
-Three panels: the 3D scene (`/scene`, seen from above, in the `world` frame, a 1 m grid),
+Three panels: the 3D scene (`/scene`, seen from above, in the `world` frame, a 1 m grid;
+the sim node's `/markers` listed but hidden, to switch on for a bag opened directly),
 a plot of the reading counts per tick over the sim time (`/reading_counts`: Fig. 4 live),
 and the trial result (`/trial_result`). The file ships as
 `src/shepherd_evolution/config/shepherd_layout.json` (installed to
@@ -18,6 +19,7 @@ from .live_view import COUNTS_TOPIC, SCENE_TOPIC
 
 SHIPPED = Path('src/shepherd_evolution/config/shepherd_layout.json')
 TRIAL_RESULT = '/trial_result'
+MARKERS = '/markers'          # the sim node's MarkerArray: off, for bags opened directly
 
 
 def build():
@@ -30,7 +32,8 @@ def build():
         follow_tf='world', follow_mode='follow-none',
         camera_state=fl.ThreeDeeCameraState(perspective=False, distance=9.0, phi=0.0,
                                             target=(2.0, 0.0, 0.0), theta_offset=90.0),
-        topics={SCENE_TOPIC: fl.BaseRendererSceneUpdateTopicSettings(visible=True)},
+        topics={SCENE_TOPIC: fl.BaseRendererSceneUpdateTopicSettings(visible=True),
+                MARKERS: fl.BaseRendererRosMarkerTopicSettings(visible=False)},
         layers={'grid': fl.BaseRendererGridLayerSettings(frame_id='world', size=12.0,
                                                          divisions=12.0)}))
     series = [fl.PlotSeries(value=f'{COUNTS_TOPIC}.{name}', label=name.replace('_', ' + '),

@@ -310,14 +310,20 @@ def serve_replay(args, plan: dict, play) -> int:
         raise ShepherdError(f'--foxglove-wait {wait} must be >= 0')
     with LiveView(args.foxglove) as view:
         announce(view)
-        sinks = {name: _Forward(view, name, t.msgtype) for name, t in plan.items()}
-        for sink in sinks.values():
-            view.channel(sink.topic, sink.msgtype)       # advertise before the first message
+        from .bag import BagError
+        sinks = {}
+        for name, t in plan.items():
+            try:
+                view.channel(name, t.msgtype)            # advertise before the first message
+            except BagError as exc:
+                print(f'shepherd replay: skipping {name}: {exc}', file=sys.stderr)
+                continue
+            sinks[name] = _Forward(view, name, t.msgtype)
+        total = sum(plan[name].count for name in sinks)
         if wait > 0:
             view.wait_for_viewer(wait)
         else:
             time.sleep(args.delay)
-        total = sum(t.count for t in plan.values())
         print(f'shepherd replay: {total} messages on {len(sinks)} topics to {view.url}, at '
               f'{args.rate:g}x{" (looping)" if args.loop else ""}', file=sys.stderr, flush=True)
         sent = 0
