@@ -5,8 +5,9 @@ messages are those of `foxglove.websocket.v1`, which its server no longer accept
 name: it answers 400).
 
 It connects with the `websockets` package, collects the channel advertisements, subscribes
-to the topics asked for once all of them are advertised (in the order given), and keeps
-every message data frame until the server closes the connection.
+to the topics asked for once all of them are advertised (in the order given; again when the
+server answers that it does not know a channel yet), and keeps every message data frame
+until the server closes the connection.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import asyncio
 import base64
 from dataclasses import dataclass, field
 import json
+import re
 import struct
 
 SUBPROTOCOL = 'foxglove.sdk.v1'
@@ -25,12 +27,14 @@ class Capture:
     server_info: dict = field(default_factory=dict)
     channels: dict = field(default_factory=dict)            # topic -> advertised channel
     messages: dict = field(default_factory=dict)            # topic -> [(log_time, payload)]
+    other: list = field(default_factory=list)               # status, unadvertise, ...
 
 
 async def _watch(url: str, topics: list[str], timeout: float) -> Capture:
     import websockets
     cap = Capture()
     subs: dict[int, str] = {}
+    by_channel: dict[int, int] = {}                          # channel id -> subscription id
     async with websockets.connect(url, subprotocols=[SUBPROTOCOL], max_size=None,
                                   open_timeout=timeout) as ws:
         assert ws.subprotocol == SUBPROTOCOL
@@ -41,11 +45,23 @@ async def _watch(url: str, topics: list[str], timeout: float) -> Capture:
                         msg = json.loads(frame)
                         if msg['op'] == 'serverInfo':
                             cap.server_info = msg
-                        elif msg['op'] == 'advertise':
+                        elif msg['op'] != 'advertise':
+                            cap.other.append(msg)
+                            unknown = re.match(r'Unknown channel ID: (\d+)', msg.get('message', ''))
+                            if unknown and int(unknown.group(1)) in by_channel:
+                                # The server advertised a new channel before it accepts
+                                # subscriptions to it: ask again.
+                                await asyncio.sleep(0.05)
+                                await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                                    {'id': by_channel[int(unknown.group(1))],
+                                     'channelId': int(unknown.group(1))}]}))
+                        if msg['op'] == 'advertise':
                             for ch in msg['channels']:
                                 cap.channels[ch['topic']] = ch
                             if not subs and all(t in cap.channels for t in topics):
                                 subs = {k + 1: t for k, t in enumerate(topics)}
+                                by_channel.update({cap.channels[t]['id']: k
+                                                   for k, t in subs.items()})
                                 await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
                                     {'id': k, 'channelId': cap.channels[t]['id']}
                                     for k, t in subs.items()]}))

@@ -85,7 +85,7 @@ def test_run_streams_the_trial_to_a_foxglove_client(ros_env, ref, tmp_path):
     bag, gif = tmp_path / 'trial.mcap', tmp_path / 'trial.gif'
     argv = ['shepherd', 'run', '--shepherds', '3', '--sheep', '5', '--duration', '10',
             '--seed', str(SEED), '--namespace', ns, '--foxglove', '127.0.0.1:0',
-            '--foxglove-wait', '60', '--record', str(bag), '--animate', str(gif),
+            '--foxglove-wait', '60', '--animate', str(gif),
             '--frame-step', '1']
     proc, url, port, lines = _start(argv, ros_env.env)
     state_topic = f'/{ns}/world_state'
@@ -106,7 +106,8 @@ def test_run_streams_the_trial_to_a_foxglove_client(ros_env, ref, tmp_path):
     _, outcome, expected = ref.trial(scn, SEED)
     states = _world_states(capture, state_topic)
     scenes = _scenes(capture)
-    assert max(states) == scn.ticks and len(scenes) > scn.ticks // 2
+    # --foxglove-wait held the trial until the client subscribed: nothing is missing.
+    assert set(states) == set(scenes) == set(range(scn.ticks + 1))
     for tick, msg in states.items():
         ref.state_equal(msg, *expected[tick])
     for tick, robots in scenes.items():
@@ -123,6 +124,9 @@ def test_run_streams_the_trial_to_a_foxglove_client(ros_env, ref, tmp_path):
     assert result.fitness == outcome.fitness
     assert f'fitness F = {outcome.fitness:.6g} ' in out
 
+    # What the client received, as a bag (the recorder's writer): every tick, for sure.
+    _bag_of(capture, bag, [state_topic, f'/{ns}/trial_result'],
+            ['shepherd_msgs/msg/WorldState', 'shepherd_msgs/msg/TrialResult'])
     frames = Image.open(gif).n_frames
     assert frames == 11                     # t = 0, 1, ..., 10 s
     replayed = tmp_path / 'replayed.gif'
@@ -140,7 +144,7 @@ def test_run_streams_the_trial_to_a_foxglove_client(ros_env, ref, tmp_path):
     reader = imageio.get_reader(str(mp4))
     assert (reader.count_frames(), reader.get_meta_data()['fps']) == (6, 10.0)  # 0, 2, ..., 10 s
 
-    # The recording, replayed into a live view: the same world states, the same scenes.
+    # The bag, replayed into a live view: the same world states, the same scenes.
     proc, url, port, lines = _start(['shepherd', 'replay', str(bag), '--rate', '20',
                                      '--foxglove', '127.0.0.1:0', '--foxglove-wait', '60'],
                                     ros_env.env)
@@ -152,7 +156,7 @@ def test_run_streams_the_trial_to_a_foxglove_client(ros_env, ref, tmp_path):
             proc.kill()
     assert _port_is_free(port)
     replayed_states = _world_states(again, state_topic)
-    assert set(replayed_states) <= set(expected) and len(replayed_states) > scn.ticks // 2
+    assert set(replayed_states) == set(_scenes(again)) == set(range(scn.ticks + 1))
     for tick, msg in replayed_states.items():
         ref.state_equal(msg, *expected[tick])
     for tick, robots in _scenes(again).items():
@@ -183,6 +187,16 @@ def test_bad_addresses_are_rejected(ros_env):
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 2 and 'expected [HOST:]PORT' in done.stderr, done.stderr
         assert done.stderr.count('\n') == 1
+
+
+def _bag_of(capture, path, topics, types):
+    from shepherd_evolution.recording.bag import BagWriter
+    with BagWriter(path) as w:
+        for topic, msgtype in zip(topics, types):
+            w.add_topic(topic, msgtype)
+        for log_time, data, topic in sorted((t, d, topic) for topic in topics
+                                            for t, d in capture.messages[topic]):
+            w.write(topic, data, log_time)
 
 
 def _tiny_bag(path):

@@ -34,6 +34,7 @@ SCENE_TOPIC = '/scene'
 COUNTS_TOPIC = '/reading_counts'
 WORLD_STATE_TYPE = 'shepherd_msgs/msg/WorldState'
 SKIPPED = ('/rosout', '/parameter_events')
+LINGER = 0.5               # s the server keeps sending to subscribed clients at close
 LAYOUT = 'src/shepherd_evolution/config/shepherd_layout.json'   # see recording/layout.py
 
 
@@ -78,6 +79,10 @@ class _Subscriptions:
     def watched(self, topic: str) -> bool:
         with self.lock:
             return self.count.get(topic, 0) > 0
+
+    def watched_any(self) -> bool:
+        with self.lock:
+            return any(self.count.values())
 
 
 class LiveView:
@@ -174,11 +179,17 @@ class LiveView:
         """Tell the clients that time starts over (a replay loop)."""
         self.server.clear_session()
 
-    def close(self) -> None:
-        """Stop the server (idempotent); the port is free afterwards."""
+    def close(self, linger: float = LINGER) -> None:
+        """Stop the server (idempotent); the port is free afterwards.
+
+        With a client subscribed, wait `linger` s first: the server sends from a queue, and
+        stopping at once would drop the last messages of a trial or a replay.
+        """
         if self.closed:
             return
         self.closed = True
+        if self.subscriptions.watched_any():
+            time.sleep(linger)
         for ch in [self.scene_channel, self.counts_channel, *self.channels.values()]:
             ch.close()
         self.server.stop()
@@ -195,6 +206,7 @@ class RosTap:
     def __init__(self, node, view: LiveView, period: float = 0.25, depth: int = 1000):
         self.node, self.view, self.depth = node, view, depth
         self.subs: dict[str, object] = {}
+        self.forwarded = 0
         self.discover()
         self.timer = node.create_timer(period, self.discover)
 
@@ -215,7 +227,36 @@ class RosTap:
             self.subs[topic] = self.node.create_subscription(cls, topic, callback, qos, raw=True)
 
     def _forward(self, topic, msgtype, data):
+        self.forwarded += 1
         self.view.publish(topic, msgtype, data)
+
+    def wait_matched(self, spin, limit: float = 5.0) -> bool:
+        """Spin until every subscription is matched with its publishers (at most `limit` s).
+
+        A subscription shows in the graph before the publishers' side has matched it; what
+        they publish meanwhile (the state of tick 0 at a reset) would not reach the view.
+        """
+        end = time.monotonic() + limit
+        while any(sub is not None and sub.get_publisher_count() == 0
+                  and self.node.count_publishers(topic) > 0
+                  for topic, sub in self.subs.items()):
+            if time.monotonic() >= end:
+                return False
+            spin(0.05)
+        return True
+
+    def drain(self, spin, quiet: float = 0.2, limit: float = 2.0) -> None:
+        """Spin until no message has come for `quiet` s (at most `limit` s).
+
+        The client's own subscriptions see the end of a trial first; the last messages of
+        the graph may still be queued for ours.
+        """
+        end = time.monotonic() + limit
+        while time.monotonic() < end:
+            seen = self.forwarded
+            spin(quiet)
+            if self.forwarded == seen:
+                return
 
     def close(self) -> None:
         for item in [self.timer, *self.subs.values()]:
@@ -269,8 +310,14 @@ class _LiveRun:
         if self.view is None:
             return
         self.tap = RosTap(client.node, self.view)
+        self.tap.wait_matched(client.spin_for)
         if self.wait > 0:
             self.view.wait_for_viewer(self.wait, client.spin_for)
+
+    def finish(self, client) -> None:
+        """After the trial: forward what the graph still has queued for the view."""
+        if self.tap is not None:
+            self.tap.drain(client.spin_for)
 
 
 def from_args(args, scenario) -> _LiveRun:
