@@ -18,13 +18,15 @@ HEADER = ['| parameter | default | unit | meaning |', '|---|---|---|---|']
 
 
 def format_value(value) -> str:
-    """Spell a default as a ROS parameter file does (YAML: true, .inf, 0.5, '')."""
+    """Spell a default as a ROS parameter file does (YAML: true, .inf, 0.5, '', '#808080')."""
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, float) and math.isinf(value):
         return '.inf' if value > 0 else '-.inf'
-    if value == '':
-        return "''"
+    if isinstance(value, str):
+        import yaml
+        if yaml.safe_load(value) != value:      # '' or '#808080' would not read back
+            return "'" + value.replace("'", "''") + "'"
     return str(value)
 
 
