@@ -190,6 +190,20 @@ def test_sweep_recomputes_only_changed_cells(tmp_path):
     assert eng.trials == 18
 
 
+def test_cells_of_another_engine_version_are_not_served(tmp_path, monkeypatch):
+    from shepherd_sim import kernels
+    first = sweep(tmp_path, FakeEngine()).run(cells(2))
+    eng = FakeEngine()
+    sweep(tmp_path, eng).run(cells(2))
+    assert eng.trials == 0                        # same engine version: served from the cache
+    monkeypatch.setattr(kernels, 'ENGINE_VERSION', kernels.ENGINE_VERSION + 1)
+    eng = FakeEngine()
+    again = sweep(tmp_path, eng).run(cells(2))
+    assert eng.trials == 6 and not any(r.cached for r in again.values())
+    assert len(list((tmp_path / 'test').glob('*.json'))) == 4     # old cells kept beside
+    assert set(first) == set(again)
+
+
 def test_report_quick_indexes_every_png(tmp_path, monkeypatch, extended):
     from shepherd_evolution.analysis.figures import fig_5, fig_6, fig_7
     monkeypatch.setattr(fig_5, 'QUICK_LEVELS', (0.0, 0.5))

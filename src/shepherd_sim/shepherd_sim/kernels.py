@@ -21,6 +21,9 @@ STREAM_SENSOR = np.uint64(2)
 GOAL_STATIC, GOAL_LINE, GOAL_CIRCLE = 0, 1, 2
 GOAL_MOTIONS = {'static': GOAL_STATIC, 'line': GOAL_LINE, 'circle': GOAL_CIRCLE}
 SWEEP_MIN_AGENTS = 48     # contact candidates by sweep and prune above this many robots
+# Version of the trials' digits: bump it with every change that alters any trial's result (the
+# floating-point arithmetic, the contact order, a random stream). Cached sweep cells carry it.
+ENGINE_VERSION = 2
 
 
 class KernelParams(NamedTuple):

@@ -3,11 +3,13 @@
 A cell is keyed by a stable name (e.g. ``vl0=+0.050``) and cached as
 ``<cache_dir>/<sweep>/<name>__<fingerprint>.json``; the fingerprint hashes everything that
 determines its trials (full scenario incl. the world model, controller values, trial seeds,
-engine, recorded extras). A finished cell is never recomputed, so an interrupted sweep
-resumes where it stopped; a changed model default or trial count is a new file, so quick and
-paper-scale runs can share one cache folder. Edits of the simulator's code are not part of
-the fingerprint (each file records a hash of that code as `sim_code`): after changing the
-model's code rather than its configuration, use a fresh --cache folder.
+engine and its version, recorded extras). A finished cell is never recomputed, so an
+interrupted sweep resumes where it stopped; a changed model default or trial count is a new
+file, so quick and paper-scale runs can share one cache folder. The engine version
+(`shepherd_sim.engines.engine_version`, bumped whenever the engine's digits change) keeps
+cells of an older engine from being served. Other edits of the simulator's code are not part
+of the fingerprint (each file records a hash of that code as `sim_code`): after changing the
+model's code without bumping the version, use a fresh --cache folder.
 
 Every cell of a sweep uses the same trial seeds (the first ``cell.trials`` of
 ``trial_seeds(seed, trials)``), so cells are comparable. Pending cells that share a scenario
@@ -32,6 +34,7 @@ import time
 import numpy as np
 
 from shepherd_sim.config import plain
+from shepherd_sim.engines import engine_version
 from shepherd_sim.errors import ConfigError
 
 CACHE_VERSION = 1
@@ -178,7 +181,9 @@ class Sweep:
         return _digest({'version': CACHE_VERSION, 'scenario': plain(cell.scenario.to_dict()),
                         'controller': [float(v) for v in cell.controller],
                         'seeds': [int(s) for s in self.cell_seeds(cell)],
-                        'engine': self.engine_name, 'counts': bool(cell.counts),
+                        'engine': self.engine_name,
+                        'engine_version': engine_version(self.engine_name),
+                        'counts': bool(cell.counts),
                         'frame_every': int(cell.frame_every)})
 
     def path(self, cell: Cell) -> Path:
@@ -228,6 +233,7 @@ class Sweep:
         data = {'key': cell.key, 'fingerprint': self.fingerprint(cell), 'meta': cell.meta,
                 'scenario': plain(cell.scenario.to_dict()),
                 'controller': [float(v) for v in cell.controller], 'engine': self.engine_name,
+                'engine_version': engine_version(self.engine_name),
                 'seeds': [int(s) for s in res.seeds], 'success': res.success.tolist(),
                 'fitness': res.fitness.tolist(), 'in_goal': res.in_goal.tolist(),
                 'seconds': res.seconds, 'sim_code': sim_code_hash()}

@@ -11,6 +11,21 @@ from ..errors import ConfigError
 ENGINES = ('fast', 'pymunk')
 
 
+def engine_version(name: str) -> str:
+    """Identify the code that produces an engine's digits; part of every cache fingerprint.
+
+    `kernels.ENGINE_VERSION` (shared control layer and the fast engine's contacts), plus
+    pymunk's version for the Chipmunk engine.
+    """
+    from .. import kernels
+    if name == 'fast':
+        return f'fast-{kernels.ENGINE_VERSION}'
+    if name == 'pymunk':
+        import pymunk
+        return f'pymunk-{kernels.ENGINE_VERSION}-{pymunk.version}'
+    raise ConfigError(f'engine={name!r} is not allowed; choose one of: {", ".join(ENGINES)}')
+
+
 def make_engine(name: str = 'fast', jobs: int | None = None):
     if name == 'fast':
         from .fast import FastEngine
