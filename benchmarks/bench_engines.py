@@ -1,19 +1,45 @@
 """Fast (numba) vs pymunk engine on the paper's scenario, measured in one run.
 
     python benchmarks/bench_engines.py [--trials 40] [--pymunk-trials 2] [--duration 1500]
+                                       [--no-cold] [--no-limits]
 
-Prints numba compile/cache-load time (not counted), fast-engine trials/s on all cores (and
-without contact resolution, to show its share),
-pymunk trials/s on all cores, and their ratio. m = 10, n = 20, dt = 0.01 s, Table 1.
+Prints the numba compile time into an empty cache and the cache-load time (neither counted),
+fast-engine trials/s on all cores (and without contact resolution, to show its share),
+pymunk trials/s on all cores, and their ratio. m = 10, n = 20, dt = 0.01 s, Table 1. The
+machine may be shared: fast-engine rates are also given from the CPU time of its threads
+divided by their number (what idle cores would give).
+
+Then a limit analysis (engine_limits.py): per trial the pair resolutions, sensor object
+tests and force pairs, the engine's measured ns for each (its kernels timed on one thread on
+the caged flock at mid-trial), the ns the vector units allow (the same arithmetic branch-free
+over independent items, vector width read from the generated code), and the engine's speed
+as a percentage of that estimated machine limit.
 """
 import argparse
 import os
+import resource
 import time
 
 from shepherd_sim import paper
 from shepherd_sim.config import ScenarioConfig
+from shepherd_sim.controller_table import as_table
 from shepherd_sim.engines import make_engine
 from shepherd_sim.seeding import trial_seeds
+
+import engine_limits
+
+
+def cpu_seconds() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def rates(engine, scn, trials):
+    """Trials/s: wall clock, and from the CPU time of the engine's threads (idle cores)."""
+    t, c = time.perf_counter(), cpu_seconds()
+    engine.run(scn, paper.TABLE1, trial_seeds(1, trials))
+    wall, cpu = time.perf_counter() - t, cpu_seconds() - c
+    return trials / wall, trials / (cpu / engine.jobs)
 
 
 def main():
@@ -21,31 +47,59 @@ def main():
     ap.add_argument('--trials', type=int, default=40)
     ap.add_argument('--pymunk-trials', type=int, default=2)
     ap.add_argument('--duration', type=float, default=paper.T_TRIAL)
+    ap.add_argument('--no-cold', action='store_true', help='skip the cold-cache compile')
+    ap.add_argument('--no-limits', action='store_true', help='skip the limit analysis')
     args = ap.parse_args()
+    cold_s = None if args.no_cold else engine_limits.cold_compile_seconds()
     scn = ScenarioConfig(duration=args.duration)
     fast = make_engine('fast')
     t = time.perf_counter()
     fast.run(scn.replace(duration=1.0), paper.TABLE1, trial_seeds(0, 1))
     compile_s = time.perf_counter() - t
-    t = time.perf_counter()
-    fast.run(scn, paper.TABLE1, trial_seeds(1, args.trials))
-    fast_rate = args.trials / (time.perf_counter() - t)
+    fast_rate, fast_idle = rates(fast, scn, args.trials)
     # where the time goes: the same trials with robots passing through each other
-    t = time.perf_counter()
-    fast.run(scn.replace(collisions='none'), paper.TABLE1, trial_seeds(1, args.trials))
-    free_rate = args.trials / (time.perf_counter() - t)
+    free_rate, free_idle = rates(fast, scn.replace(collisions='none'), args.trials)
     ref = make_engine('pymunk')
     t = time.perf_counter()
     ref.run(scn, paper.TABLE1, trial_seeds(1, args.pymunk_trials))
     ref_rate = args.pymunk_trials / (time.perf_counter() - t)
     print(f'cores: {os.cpu_count()}, scenario m={scn.n_shepherds} n={scn.n_sheep} '
           f'{scn.duration:g} s, dt={scn.world.dt} s')
-    print(f'numba compile / cache load (not counted): {compile_s:.1f} s')
-    print(f'fast engine:   {fast_rate:8.2f} trials/s ({args.trials} trials)')
-    print(f'fast, no contacts: {free_rate:8.2f} trials/s (contacts take '
-          f'{100 * (1 - fast_rate / free_rate):.0f} % of the time)')
+    if cold_s is not None:
+        print(f'numba compile into an empty cache (not counted): {cold_s:.1f} s')
+    print(f'numba cache load (not counted): {compile_s:.1f} s')
+    print(f'fast engine:   {fast_rate:8.2f} trials/s ({args.trials} trials); '
+          f'{fast_idle:.2f} trials/s on idle cores (from CPU time)')
+    print(f'fast, no contacts: {free_rate:8.2f} trials/s, {free_idle:.2f} on idle cores '
+          f'(contacts take {100 * (1 - fast_idle / free_idle):.0f} % of the time)')
     print(f'pymunk engine: {ref_rate:8.3f} trials/s ({args.pymunk_trials} trials)')
     print(f'ratio fast / pymunk: {fast_rate / ref_rate:.0f}x')
+    if not args.no_limits:
+        limits(scn, fast_idle)
+
+
+def limits(scn, fast_rate):
+    table = as_table(paper.TABLE1, scn.sensor_states)
+    counts, middle = engine_limits.count_work(scn, table, int(trial_seeds(1, 1)[0]))
+    engine_ns, npairs = engine_limits.measure_engine(scn, middle)
+    vector = engine_limits.measure_vector_limit()
+    cores = os.cpu_count()
+    print(f'limit analysis, per trial (first trial; kernels timed on one thread at tick '
+          f'{middle[2]}, {npairs} contact candidates):')
+    print(f'  {"work":20s} {"count":>12s} {"engine ns":>10s} {"engine s":>9s} '
+          f'{"vector ns":>10s} {"width":>5s} {"limit s":>8s}')
+    eng_total = lim_total = 0.0
+    for kind, c, ns, (vns, width) in zip(engine_limits.KINDS, counts, engine_ns, vector):
+        eng_total += c * ns * 1e-9
+        lim_total += c * vns * 1e-9
+        print(f'  {kind:20s} {c:12,d} {ns:10.2f} {c * ns * 1e-9:9.3f} {vns:10.2f} '
+              f'{width:5d} {c * vns * 1e-9:8.3f}')
+    measured = cores / fast_rate
+    print(f'  {"sum (one thread)":20s} {"":12s} {"":10s} {eng_total:9.3f} {"":10s} {"":5s} '
+          f'{lim_total:8.3f}; a whole trial takes {measured:.3f} s of one thread')
+    print(f'  the vector units allow {cores / lim_total:.0f} trials/s on {cores} cores for '
+          f'this work alone; the engine runs {fast_rate:.1f} (idle cores)')
+    print(f'{100 * lim_total / measured:.1f} % of the estimated machine limit')
 
 
 if __name__ == '__main__':
