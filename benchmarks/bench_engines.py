@@ -66,7 +66,8 @@ def main():
     print(f'cores: {os.cpu_count()}, scenario m={scn.n_shepherds} n={scn.n_sheep} '
           f'{scn.duration:g} s, dt={scn.world.dt} s')
     if cold_s is not None:
-        print(f'numba compile into an empty cache (not counted): {cold_s:.1f} s')
+        print(f'numba compile into an empty cache (not counted): {cold_s[0]:.1f} s wall, '
+              f'{cold_s[1]:.1f} s CPU')
     print(f'numba cache load (not counted): {compile_s:.1f} s')
     print(f'fast engine:   {fast_rate:8.2f} trials/s ({args.trials} trials); '
           f'{fast_idle:.2f} trials/s on idle cores (from CPU time)')

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -70,11 +71,12 @@ def _repeat_forces(pos, cs, cmd, P, out, reps):
 
 
 def _best_of(f, repeats=5):
+    """Least CPU time of this thread over `repeats` calls (a shared core's waits excluded)."""
     best = math.inf
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = time.thread_time()
         f()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, time.thread_time() - t)
     return best
 
 
@@ -181,24 +183,32 @@ def measure_vector_limit(n=1024, reps=4000):
 COLD_SCRIPT = """
 import time, sys
 t = time.perf_counter()
+c = time.process_time()
 from shepherd_sim import paper
 from shepherd_sim.config import ScenarioConfig
 from shepherd_sim.controller_table import as_table
 from shepherd_sim.engines import make_engine
 from shepherd_sim.world import World
 t_import = time.perf_counter() - t
+cpu_import = time.process_time() - c
 scn = ScenarioConfig(duration=1.0)
 make_engine('fast').run(scn, paper.TABLE1, [1])
 World(scn, 1).run(as_table(paper.TABLE1, 4))
-print(t_import, time.perf_counter() - t)
+print(t_import, time.perf_counter() - t, cpu_import)
 """
 
 
 def cold_compile_seconds():
-    """Seconds to compile the batch engine and the stepwise World into an empty numba cache."""
+    """Compile the batch engine and the stepwise World into an empty numba cache.
+
+    Returns (wall seconds, CPU seconds) of the compilation, imports excluded.
+    """
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
+        c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         out = subprocess.run([sys.executable, '-c', COLD_SCRIPT], env=env, check=True,
                              capture_output=True, text=True).stdout.split()
-    t_import, total = float(out[-2]), float(out[-1])
-    return total - t_import
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t_import, total, cpu_import = float(out[-3]), float(out[-2]), float(out[-1])
+    cpu = c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime - cpu_import
+    return total - t_import, cpu

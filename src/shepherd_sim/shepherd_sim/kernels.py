@@ -230,6 +230,15 @@ def sense(i, pos, cs, gx, gy, key, tick, P):
             best = d
             kind = paper.SHEPHERD if j < P.m else paper.SHEEP
     dg = _sight(ox, oy, c, s, gx, gy, P.goal_radius, P)
+    return reading_of(kind, best, dg, i, key, tick, P)
+
+
+@njit(cache=True, inline='always')
+def reading_of(kind, best, dg, i, key, tick, P):
+    """Reading I of shepherd i from the nearest agent (kind, depth best) and the goal's depth.
+
+    Eq. 1 or Eq. 8 with false-negative noise; the last step of `sense`.
+    """
     skey = stream_key(key, STREAM_SENSOR)
     base = np.uint64(tick) * np.uint64(1 << 22) + np.uint64(i) * np.uint64(2)
     if P.states == 4:

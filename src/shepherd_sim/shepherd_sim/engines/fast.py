@@ -1,11 +1,15 @@
-"""The fast engine: whole trials in numba, worlds in parallel over threads."""
+"""The fast engine: whole trials in numba, groups of worlds in parallel over threads.
+
+Each thread steps a group of up to `lanes.LANES` worlds together, worlds innermost
+(lanes.py); a trial's digits do not depend on the group it runs in.
+"""
 from __future__ import annotations
 
 import os
 
 import numpy as np
 
-from .. import kernels
+from .. import kernels, lanes
 from ..controller_table import as_tables
 from ..results import TrialResults
 from ..spawn import initial_states
@@ -39,6 +43,10 @@ class FastEngine:
                 progress(min(lo + chunk, len(seeds)))
         return TrialResults.concat(parts)
 
+    def lanes(self, trials: int) -> int:
+        """Worlds per lane group: up to LANES, fewer when that leaves a thread idle."""
+        return max(1, min(lanes.LANES, -(-trials // self.jobs)))
+
     def _run_chunk(self, scn, tables, seeds, counts, frame_every):
         P = kernels.kernel_params(scn)
         keys, pos0, theta0 = initial_states(scn, seeds)
@@ -47,7 +55,8 @@ class FastEngine:
         nf = P.ticks // frame_every + 1 if frame_every else 0
         frames = np.zeros((W, nf, N, 3) if frame_every else (0, 1, N, 3))
         out = np.zeros((W, 2 + 3 * N))
-        kernels.run_batch(pos0, theta0, keys, tables, P, cnt, max(frame_every, 1), frames, out)
+        lanes.run_batch(pos0, theta0, keys, tables, P, cnt, max(frame_every, 1), frames, out,
+                        self.lanes(W))
         goal = np.array([kernels.goal_at(P.ticks * P.period, P)] * W)
         return TrialResults(
             seeds=seeds, fitness=out[:, 0].copy(), in_goal=out[:, 1].astype(np.int64),
