@@ -570,6 +570,16 @@ def contact_candidates(pos, P, pairs, W):
                     k += 1
     else:
         k = _sweep_candidates(pos, N, lim, lim2, W)
+    resolution_order(W.cand, k, N, pairs, W)
+    return k
+
+
+@njit(cache=True, inline='always')
+def resolution_order(cand, k, N, pairs, W):
+    """pairs[:k] = the k candidates cand[:k] ((i, j) order) grouped into rounds (greedy).
+
+    Round of a pair: the first in which neither robot has a pair yet; W.nrounds[0] = rounds.
+    """
     rnd = W.rounds
     next_free = W.next_free
     per_round = W.per_round
@@ -598,7 +608,6 @@ def contact_candidates(pos, P, pairs, W):
         pairs[o, 1] = cand[q, 1]
         per_round[r] = o + 1                     # ends as the end offset of round r
     W.nrounds[0] = nrounds
-    return k
 
 
 @njit(cache=True, inline='always')

@@ -62,8 +62,11 @@ def _sight_select(wx, wy, c, s, rho, mode, P):
 
 
 @njit(cache=True, error_model='numpy')
-def sense_lanes(pos, cs, tick, keys, P, best, kind, out):
-    """out[i, l] = reading of shepherd i in lane l, as kernels.sense_all; best, kind: (L,)."""
+def sense_lanes(pos, cs, tick, keys, P, best, kind, dgoal, out):
+    """out[i, l] = reading of shepherd i in lane l, as kernels.sense_all.
+
+    best, dgoal (L,) float and kind (L,) int64 are work arrays.
+    """
     L = pos.shape[2]
     N = P.m + P.n
     gx, gy = goal_at(tick * P.period, P)
@@ -100,9 +103,15 @@ def sense_lanes(pos, cs, tick, keys, P, best, kind, out):
         for l in range(L):
             c = cs[i, 0, l]
             s = cs[i, 1, l]
-            dg = kernels._sight(pos[i, 0, l] + off * c, pos[i, 1, l] + off * s, c, s, gx, gy,
-                                P.goal_radius, P)
-            out[i, l] = kernels.reading_of(kind[l], best[l], dg, i, keys[l], tick, P)
+            if mode == SIGHT_GENERAL:
+                dgoal[l] = kernels._sight(pos[i, 0, l] + off * c, pos[i, 1, l] + off * s, c, s,
+                                          gx, gy, P.goal_radius, P)
+            else:
+                dgoal[l] = _sight_select(gx - (pos[i, 0, l] + off * c),
+                                         gy - (pos[i, 1, l] + off * s), c, s, P.goal_radius,
+                                         mode, P)
+        for l in range(L):
+            out[i, l] = kernels.reading_of(kind[l], best[l], dgoal[l], i, keys[l], tick, P)
 
 
 @njit(cache=True, inline='always')
@@ -364,12 +373,47 @@ def make_lane_scratch(N, L):
                        z(L, np.int64), z(L))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _lane_candidates(pos, P, S):
-    for l in range(pos.shape[2]):
+    """kernels.contact_candidates in every lane: S.pairs[l, :S.npairs[l]].
+
+    Up to SWEEP_MIN_AGENTS robots every pair is tested in all lanes at once and appended to
+    the lists of the lanes where it is close, which keeps each lane's (i, j) order.
+    """
+    L = pos.shape[2]
+    N = P.m + P.n
+    if N > kernels.SWEEP_MIN_AGENTS:
+        for l in range(L):
+            W = ContactWork(S.order[l], S.found[l], S.first[l], S.cand[l], S.rounds[l],
+                            S.next_free[l], S.per_round[l], S.nrounds[l], S.push[l])
+            S.npairs[l] = kernels.contact_candidates(pos[:, :, l], P, S.pairs[l], W)
+        return
+    lim = 2.0 * P.r + P.contact_margin
+    lim2 = lim * lim
+    close = S.kind
+    for l in range(L):
+        S.npairs[l] = 0
+    for i in range(N):
+        for j in range(i + 1, N):
+            some = 0
+            for l in range(L):
+                dx = pos[j, 0, l] - pos[i, 0, l]
+                dy = pos[j, 1, l] - pos[i, 1, l]
+                c = 0 if dx >= lim or dx <= -lim or not dx * dx + dy * dy < lim2 else 1
+                close[l] = c
+                some += c
+            if some == 0:
+                continue
+            for l in range(L):
+                if close[l] == 1:
+                    k = S.npairs[l]
+                    S.cand[l, k, 0] = i
+                    S.cand[l, k, 1] = j
+                    S.npairs[l] = k + 1
+    for l in range(L):
         W = ContactWork(S.order[l], S.found[l], S.first[l], S.cand[l], S.rounds[l],
                         S.next_free[l], S.per_round[l], S.nrounds[l], S.push[l])
-        S.npairs[l] = kernels.contact_candidates(pos[:, :, l], P, S.pairs[l], W)
+        kernels.resolution_order(S.cand[l], S.npairs[l], N, S.pairs[l], W)
 
 
 @njit(cache=True)
@@ -421,7 +465,7 @@ def _run_group(w0, L, pos0, theta0, keys, tables, P, counts, frame_every, frames
     for k in range(P.ticks):
         if record_frames and k % frame_every == 0:
             _frame(pos, theta, w0, k // frame_every, frames)
-        sense_lanes(pos, S.cs, k, lkeys, P, S.best, S.kind, readings)
+        sense_lanes(pos, S.cs, k, lkeys, P, S.best, S.kind, S.cost, readings)
         for i in range(P.m):
             for l in range(L):
                 r = readings[i, l]
