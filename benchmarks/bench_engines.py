@@ -20,7 +20,7 @@ import os
 import resource
 import time
 
-from shepherd_sim import paper
+from shepherd_sim import lanes, paper
 from shepherd_sim.config import ScenarioConfig
 from shepherd_sim.controller_table import as_table
 from shepherd_sim.engines import make_engine
@@ -82,22 +82,25 @@ def main():
 def limits(scn, fast_rate):
     table = as_table(paper.TABLE1, scn.sensor_states)
     counts, middle = engine_limits.count_work(scn, table, int(trial_seeds(1, 1)[0]))
-    engine_ns, npairs = engine_limits.measure_engine(scn, middle)
+    world_ns, npairs = engine_limits.measure_engine(scn, middle)
+    engine_ns = engine_limits.measure_lanes(scn, table, trial_seeds(1, lanes.LANES))
     vector = engine_limits.measure_vector_limit()
     cores = os.cpu_count()
     print(f'limit analysis, per trial (first trial; kernels timed on one thread at tick '
-          f'{middle[2]}, {npairs} contact candidates):')
-    print(f'  {"work":20s} {"count":>12s} {"engine ns":>10s} {"engine s":>9s} '
-          f'{"vector ns":>10s} {"width":>5s} {"limit s":>8s}')
+          f'{middle[2]}, {npairs} contact candidates; one-world kernels and the engine\'s '
+          f'{lanes.LANES}-world lane group):')
+    print(f'  {"work":20s} {"count":>12s} {"1-world ns":>10s} {"engine ns":>10s} '
+          f'{"engine s":>9s} {"vector ns":>10s} {"width":>5s} {"limit s":>8s}')
     eng_total = lim_total = 0.0
-    for kind, c, ns, (vns, width) in zip(engine_limits.KINDS, counts, engine_ns, vector):
+    for kind, c, wns, ns, (vns, width) in zip(engine_limits.KINDS, counts, world_ns, engine_ns,
+                                              vector):
         eng_total += c * ns * 1e-9
         lim_total += c * vns * 1e-9
-        print(f'  {kind:20s} {c:12,d} {ns:10.2f} {c * ns * 1e-9:9.3f} {vns:10.2f} '
+        print(f'  {kind:20s} {c:12,d} {wns:10.2f} {ns:10.2f} {c * ns * 1e-9:9.3f} {vns:10.2f} '
               f'{width:5d} {c * vns * 1e-9:8.3f}')
     measured = cores / fast_rate
-    print(f'  {"sum (one thread)":20s} {"":12s} {"":10s} {eng_total:9.3f} {"":10s} {"":5s} '
-          f'{lim_total:8.3f}; a whole trial takes {measured:.3f} s of one thread')
+    print(f'  {"sum (one thread)":20s} {"":12s} {"":10s} {"":10s} {eng_total:9.3f} {"":10s} '
+          f'{"":5s} {lim_total:8.3f}; a whole trial takes {measured:.3f} s of one thread')
     print(f'  the vector units allow {cores / lim_total:.0f} trials/s on {cores} cores for '
           f'this work alone; the engine runs {fast_rate:.1f} (idle cores)')
     print(f'{100 * lim_total / measured:.1f} % of the estimated machine limit')

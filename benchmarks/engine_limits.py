@@ -5,6 +5,8 @@ Three kinds of work make up most of a trial: contact pair resolutions, sensor ob
 agents it looks at). `count_work` counts them along one trial, `measure_engine` times the
 engine's own kernels on a caged flock and `measure_vector_limit` times the same arithmetic
 branch-free over independent arrays, where numba vectorises it: what the vector units allow.
+`measure_engine` times the one-world kernels (kernels.py, the stepped World), `measure_lanes`
+the lane-group kernels of the batch engine (lanes.py).
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ import time
 from numba import njit
 import numpy as np
 
-from shepherd_sim import kernels
+from shepherd_sim import kernels, lanes
 from shepherd_sim.world import World
 
 KINDS = ('pair resolutions', 'sensor object tests', 'force pairs')
@@ -80,8 +82,58 @@ def _best_of(f, repeats=5):
     return best
 
 
+@njit
+def _repeat_collide_lanes(pos, P, S, reps):
+    for _ in range(reps):
+        lanes.collide_lanes(pos, 1e9, 1e9, P, S.pairs, S.npairs, S.active)
+
+
+@njit
+def _repeat_sense_lanes(pos, keys, tick, P, S, out, reps):
+    for _ in range(reps):
+        lanes.sense_lanes(pos, S.cs, tick, keys, P, S.best, S.kind, S.cost, out)
+
+
+@njit
+def _repeat_forces_lanes(pos, cmd, P, S, reps):
+    for _ in range(reps):
+        lanes.wheel_commands_lanes(pos, S.cs, cmd, P, S.fx, S.fy, S.feared, S.nominal)
+
+
+def measure_lanes(scn, table, seeds, reps=4000):
+    """Ns per item and world of the engine's lane kernels (one thread, a group of worlds).
+
+    The group is the worlds of `seeds` at mid-trial.
+    """
+    from shepherd_sim.engines import make_engine
+    P = kernels.kernel_params(scn)
+    half = make_engine('fast', jobs=1).run(scn.replace(duration=scn.duration / 2),
+                                           np.asarray(table)[:scn.sensor_states].ravel(), seeds)
+    pos = np.ascontiguousarray(np.transpose(half.final_pos, (1, 2, 0)))
+    theta = np.ascontiguousarray(half.final_theta.T)
+    N, L = P.m + P.n, len(seeds)
+    S = lanes.make_lane_scratch(N, L)
+    S.cs[:, 0], S.cs[:, 1] = np.cos(theta), np.sin(theta)
+    keys = np.arange(1, L + 1, dtype=np.uint64)
+    out = np.zeros((P.m, L), np.int64)
+    tick = P.ticks // 2
+    _repeat_sense_lanes(pos, keys, tick, P, S, out, 1)
+    cmd = np.ascontiguousarray(np.transpose(np.asarray(table)[out], (0, 2, 1)))
+    lanes._lane_candidates(pos, P, S)
+    _repeat_collide_lanes(pos.copy(), P, S, 1)
+    _repeat_forces_lanes(pos, cmd, P, S, 1)
+    t_pairs = _best_of(lambda: _repeat_collide_lanes(pos.copy(), P, S, reps))
+    t_sense = _best_of(lambda: _repeat_sense_lanes(pos, keys, tick, P, S, out, reps))
+    t_force = _best_of(lambda: _repeat_forces_lanes(pos, cmd, P, S, reps))
+    d = np.linalg.norm(pos[:, None] - pos[None], axis=2)            # (N, N, L)
+    near = (d[P.m:, :P.m] <= P.range_shepherd).any(axis=1)
+    force_pairs = int(np.where(near & bool(P.fear_overrides), P.m, N - 1).sum())
+    return (t_pairs * 1e9 / (reps * S.npairs.sum()), t_sense * 1e9 / (reps * L * P.m * N),
+            t_force * 1e9 / (reps * force_pairs))
+
+
 def measure_engine(scn, middle, reps=20000):
-    """Ns per item of the engine's kernels (one thread) on the state `middle`."""
+    """Ns per item of the one-world kernels (one thread) on the state `middle`."""
     pos, theta, tick, cmd = middle
     P = kernels.kernel_params(scn)
     N = P.m + P.n
