@@ -235,7 +235,7 @@ def sense(i, pos, cs, gx, gy, key, tick, P):
 
 @njit(cache=True, inline='always')
 def reading_of(kind, best, dg, i, key, tick, P):
-    """Reading I of shepherd i from the nearest agent (kind, depth best) and the goal's depth.
+    """Return shepherd i's reading I from the nearest agent (kind, depth best) and the goal's.
 
     Eq. 1 or Eq. 8 with false-negative noise; the last step of `sense`.
     """

@@ -18,8 +18,7 @@ from numba import njit, prange
 import numpy as np
 
 from . import kernels, paper
-from .kernels import (ContactWork, STREAM_SENSOR, STREAM_WHEEL, goal_at, stream_key,
-                      uniform_pair)
+from .kernels import ContactWork, goal_at, stream_key, STREAM_WHEEL, uniform_pair
 
 LANES = 8     # worlds per group: one AVX-512 vector of doubles
 
@@ -63,7 +62,7 @@ def _sight_select(wx, wy, c, s, rho, mode, P):
 
 @njit(cache=True, error_model='numpy')
 def sense_lanes(pos, cs, tick, keys, P, best, kind, dgoal, out):
-    """out[i, l] = reading of shepherd i in lane l, as kernels.sense_all.
+    """out[i, la] = reading of shepherd i in lane la, as kernels.sense_all.
 
     best, dgoal (L,) float and kind (L,) int64 are work arrays.
     """
@@ -74,44 +73,44 @@ def sense_lanes(pos, cs, tick, keys, P, best, kind, dgoal, out):
     off = P.origin_offset
     rho = P.r
     for i in range(P.m):
-        for l in range(L):
-            best[l] = math.inf
-            kind[l] = 0
+        for la in range(L):
+            best[la] = math.inf
+            kind[la] = 0
         for j in range(N):
             if j == i:
                 continue
             kj = paper.SHEPHERD if j < P.m else paper.SHEEP
             if mode == SIGHT_GENERAL:
-                for l in range(L):
-                    c = cs[i, 0, l]
-                    s = cs[i, 1, l]
-                    d = kernels._sight(pos[i, 0, l] + off * c, pos[i, 1, l] + off * s, c, s,
-                                       pos[j, 0, l], pos[j, 1, l], rho, P)
-                    if d < best[l]:
-                        best[l] = d
-                        kind[l] = kj
+                for la in range(L):
+                    c = cs[i, 0, la]
+                    s = cs[i, 1, la]
+                    d = kernels._sight(pos[i, 0, la] + off * c, pos[i, 1, la] + off * s, c, s,
+                                       pos[j, 0, la], pos[j, 1, la], rho, P)
+                    if d < best[la]:
+                        best[la] = d
+                        kind[la] = kj
                 continue
-            for l in range(L):
-                c = cs[i, 0, l]
-                s = cs[i, 1, l]
-                wx = pos[j, 0, l] - (pos[i, 0, l] + off * c)
-                wy = pos[j, 1, l] - (pos[i, 1, l] + off * s)
+            for la in range(L):
+                c = cs[i, 0, la]
+                s = cs[i, 1, la]
+                wx = pos[j, 0, la] - (pos[i, 0, la] + off * c)
+                wy = pos[j, 1, la] - (pos[i, 1, la] + off * s)
                 d = _sight_select(wx, wy, c, s, rho, mode, P)
-                closer = d < best[l]
-                best[l] = d if closer else best[l]
-                kind[l] = kj if closer else kind[l]
-        for l in range(L):
-            c = cs[i, 0, l]
-            s = cs[i, 1, l]
+                closer = d < best[la]
+                best[la] = d if closer else best[la]
+                kind[la] = kj if closer else kind[la]
+        for la in range(L):
+            c = cs[i, 0, la]
+            s = cs[i, 1, la]
             if mode == SIGHT_GENERAL:
-                dgoal[l] = kernels._sight(pos[i, 0, l] + off * c, pos[i, 1, l] + off * s, c, s,
-                                          gx, gy, P.goal_radius, P)
+                dgoal[la] = kernels._sight(pos[i, 0, la] + off * c, pos[i, 1, la] + off * s,
+                                           c, s, gx, gy, P.goal_radius, P)
             else:
-                dgoal[l] = _sight_select(gx - (pos[i, 0, l] + off * c),
-                                         gy - (pos[i, 1, l] + off * s), c, s, P.goal_radius,
-                                         mode, P)
-        for l in range(L):
-            out[i, l] = kernels.reading_of(kind[l], best[l], dgoal[l], i, keys[l], tick, P)
+                dgoal[la] = _sight_select(gx - (pos[i, 0, la] + off * c),
+                                          gy - (pos[i, 1, la] + off * s), c, s, P.goal_radius,
+                                          mode, P)
+        for la in range(L):
+            out[i, la] = kernels.reading_of(kind[la], best[la], dgoal[la], i, keys[la], tick, P)
 
 
 @njit(cache=True, inline='always')
@@ -125,27 +124,27 @@ def wheel_commands_lanes(pos, cs, cmd, P, fx, fy, feared, out):
     L = pos.shape[2]
     N = P.m + P.n
     for i in range(P.m):
-        for l in range(L):
-            out[i, 0, l] = _clip(cmd[i, 0, l], -1.0, 1.0) * P.vmax_shepherd
-            out[i, 1, l] = _clip(cmd[i, 1, l], -1.0, 1.0) * P.vmax_shepherd
+        for la in range(L):
+            out[i, 0, la] = _clip(cmd[i, 0, la], -1.0, 1.0) * P.vmax_shepherd
+            out[i, 1, la] = _clip(cmd[i, 1, la], -1.0, 1.0) * P.vmax_shepherd
     for i in range(P.m, N):
         if P.sheep_occlusion == 1:
-            for l in range(L):
-                fx[l], fy[l] = kernels.sheep_force(i, pos[:, :, l], P)
+            for la in range(L):
+                fx[la], fy[la] = kernels.sheep_force(i, pos[:, :, la], P)
         else:
             _sheep_force_lanes(i, pos, P, fx, fy, feared)
-        for l in range(L):
-            c = cs[i, 0, l]
-            s = cs[i, 1, l]
-            Fx = fx[l]
-            Fy = fy[l]
+        for la in range(L):
+            c = cs[i, 0, la]
+            s = cs[i, 1, la]
+            Fx = fx[la]
+            Fy = fy[la]
             f_fwd = c * Fx + s * Fy
             f_lat = -s * Fx + c * Fy
             lin = P.k1 * f_fwd * P.speed_unit + P.u
             ang = P.turn_sign * P.k2 * f_lat * P.speed_unit
             lin = P.sheep_min_speed if lin < P.sheep_min_speed else lin
-            out[i, 0, l] = _clip(lin + ang, -P.vmax_sheep, P.vmax_sheep)
-            out[i, 1, l] = _clip(lin - ang, -P.vmax_sheep, P.vmax_sheep)
+            out[i, 0, la] = _clip(lin + ang, -P.vmax_sheep, P.vmax_sheep)
+            out[i, 1, la] = _clip(lin - ang, -P.vmax_sheep, P.vmax_sheep)
 
 
 @njit(cache=True, inline='always')
@@ -154,24 +153,24 @@ def _sheep_force_lanes(i, pos, P, fx, fy, feared):
     L = pos.shape[2]
     rng = P.range_shepherd
     ck = P.c_shepherd * P.force_unit * P.force_unit
-    for l in range(L):
-        fx[l] = 0.0
-        fy[l] = 0.0
-        feared[l] = False
+    for la in range(L):
+        fx[la] = 0.0
+        fy[la] = 0.0
+        feared[la] = False
     for k in range(P.m):
-        for l in range(L):
-            dx = pos[i, 0, l] - pos[k, 0, l]
-            dy = pos[i, 1, l] - pos[k, 1, l]
+        for la in range(L):
+            dx = pos[i, 0, la] - pos[k, 0, la]
+            dy = pos[i, 1, la] - pos[k, 1, la]
             d2 = dx * dx + dy * dy
             near = not (dx > rng or dx < -rng or d2 > rng * rng)
-            feared[l] = feared[l] or near
+            feared[la] = feared[la] or near
             use = near and not d2 < 1e-18
             mag = ck / (d2 * math.sqrt(d2))
-            fx[l] = fx[l] + mag * dx if use else fx[l]
-            fy[l] = fy[l] + mag * dy if use else fy[l]
+            fx[la] = fx[la] + mag * dx if use else fx[la]
+            fy[la] = fy[la] + mag * dy if use else fy[la]
     all_feared = P.fear_overrides == 1
-    for l in range(L):
-        all_feared = all_feared and feared[l]
+    for la in range(L):
+        all_feared = all_feared and feared[la]
     if all_feared:
         return
     rng = P.range_sheep
@@ -180,32 +179,32 @@ def _sheep_force_lanes(i, pos, P, fx, fy, feared):
     for k in range(P.m, P.m + P.n):
         if k == i:
             continue
-        for l in range(L):
-            dx = pos[i, 0, l] - pos[k, 0, l]
-            dy = pos[i, 1, l] - pos[k, 1, l]
+        for la in range(L):
+            dx = pos[i, 0, la] - pos[k, 0, la]
+            dy = pos[i, 1, la] - pos[k, 1, la]
             d2 = dx * dx + dy * dy
             use = not (dx > rng or dx < -rng or d2 < 1e-18 or d2 > rng * rng
-                       or (override and feared[l]))
+                       or (override and feared[la]))
             mag = ck / (d2 * math.sqrt(d2))
-            fx[l] = fx[l] + mag * dx if use else fx[l]
-            fy[l] = fy[l] + mag * dy if use else fy[l]
+            fx[la] = fx[la] + mag * dx if use else fx[la]
+            fy[la] = fy[la] + mag * dy if use else fy[la]
 
 
 @njit(cache=True, error_model='numpy')
 def noisy_wheels_lanes(nominal, skeys, counter, P, out):
-    """kernels.noisy_wheels in every lane; skeys[l] = the lane's wheel stream key."""
+    """kernels.noisy_wheels in every lane; skeys[la] = the lane's wheel stream key."""
     L = nominal.shape[2]
     a = P.wheel_noise
     base = np.uint64(counter) * np.uint64(1 << 22)
     for i in range(P.m + P.n):
-        for l in range(L):
+        for la in range(L):
             if a == 0.0:
-                out[i, 0, l] = nominal[i, 0, l]
-                out[i, 1, l] = nominal[i, 1, l]
+                out[i, 0, la] = nominal[i, 0, la]
+                out[i, 1, la] = nominal[i, 1, la]
             else:
-                zl, zr = uniform_pair(skeys[l], base + np.uint64(i))
-                out[i, 0, l] = nominal[i, 0, l] * (1.0 + a * (2.0 * zl - 1.0))
-                out[i, 1, l] = nominal[i, 1, l] * (1.0 + a * (2.0 * zr - 1.0))
+                zl, zr = uniform_pair(skeys[la], base + np.uint64(i))
+                out[i, 0, la] = nominal[i, 0, la] * (1.0 + a * (2.0 * zl - 1.0))
+                out[i, 1, la] = nominal[i, 1, la] * (1.0 + a * (2.0 * zr - 1.0))
 
 
 @njit(cache=True, error_model='numpy')
@@ -213,23 +212,23 @@ def prepare_motion_lanes(wheels, cs, P, motion):
     """kernels.prepare_motion in every lane: motion (N, 5, L)."""
     L = wheels.shape[2]
     for i in range(P.m + P.n):
-        for l in range(L):
-            v = 0.5 * (wheels[i, 0, l] + wheels[i, 1, l])
-            w = (wheels[i, 1, l] - wheels[i, 0, l]) / P.axle
+        for la in range(L):
+            v = 0.5 * (wheels[i, 0, la] + wheels[i, 1, la])
+            w = (wheels[i, 1, la] - wheels[i, 0, la]) / P.axle
             ch, sh = kernels._rotation(0.5 * w * P.dt)
-            c = cs[i, 0, l]
-            sn = cs[i, 1, l]
+            c = cs[i, 0, la]
+            sn = cs[i, 1, la]
             if P.midpoint == 1.0:
                 hx = c * ch - sn * sh
                 hy = sn * ch + c * sh
             else:
                 hx = c
                 hy = sn
-            motion[i, 0, l] = v * P.dt * hx
-            motion[i, 1, l] = v * P.dt * hy
-            motion[i, 2, l] = ch * ch - sh * sh
-            motion[i, 3, l] = 2.0 * ch * sh
-            motion[i, 4, l] = w * P.dt
+            motion[i, 0, la] = v * P.dt * hx
+            motion[i, 1, la] = v * P.dt * hy
+            motion[i, 2, la] = ch * ch - sh * sh
+            motion[i, 3, la] = 2.0 * ch * sh
+            motion[i, 4, la] = w * P.dt
 
 
 @njit(cache=True, error_model='numpy')
@@ -237,20 +236,20 @@ def integrate_lanes(pos, theta, cs, motion, P):
     """kernels.integrate (move, then turn heading and displacement) in every lane."""
     L = pos.shape[2]
     for i in range(P.m + P.n):
-        for l in range(L):
-            dx = motion[i, 0, l]
-            dy = motion[i, 1, l]
-            pos[i, 0, l] += dx
-            pos[i, 1, l] += dy
-            cf = motion[i, 2, l]
-            sf = motion[i, 3, l]
-            motion[i, 0, l] = dx * cf - dy * sf
-            motion[i, 1, l] = dy * cf + dx * sf
-            c = cs[i, 0, l]
-            sn = cs[i, 1, l]
-            cs[i, 0, l] = c * cf - sn * sf
-            cs[i, 1, l] = sn * cf + c * sf
-            theta[i, l] += motion[i, 4, l]
+        for la in range(L):
+            dx = motion[i, 0, la]
+            dy = motion[i, 1, la]
+            pos[i, 0, la] += dx
+            pos[i, 1, la] += dy
+            cf = motion[i, 2, la]
+            sf = motion[i, 3, la]
+            motion[i, 0, la] = dx * cf - dy * sf
+            motion[i, 1, la] = dy * cf + dx * sf
+            c = cs[i, 0, la]
+            sn = cs[i, 1, la]
+            cs[i, 0, la] = c * cf - sn * sf
+            cs[i, 1, la] = sn * cf + c * sf
+            theta[i, la] += motion[i, 4, la]
 
 
 @njit(cache=True)
@@ -264,47 +263,47 @@ def collide_lanes(pos, gx, gy, P, pairs, npairs, active):
     dmin = 2.0 * P.r
     if P.collisions == 1:
         kmax = 0
-        for l in range(L):
-            active[l] = 1
-            kmax = max(kmax, npairs[l])
+        for la in range(L):
+            active[la] = 1
+            kmax = max(kmax, npairs[la])
         for _ in range(P.collision_iterations):
             for q in range(kmax):
-                for l in range(L):
-                    if q >= npairs[l] or not active[l] & 1:
+                for la in range(L):
+                    if q >= npairs[la] or not active[la] & 1:
                         continue
-                    i = pairs[l, q, 0]
-                    j = pairs[l, q, 1]
-                    dx = pos[j, 0, l] - pos[i, 0, l]
-                    dy = pos[j, 1, l] - pos[i, 1, l]
+                    i = pairs[la, q, 0]
+                    j = pairs[la, q, 1]
+                    dx = pos[j, 0, la] - pos[i, 0, la]
+                    dy = pos[j, 1, la] - pos[i, 1, la]
                     d = math.sqrt(dx * dx + dy * dy)
                     if d < 1e-12:
                         dx, dy, d = 1.0, 0.0, 1.0
                     push = max(0.5 * (dmin - d) / d, 0.0)
-                    pos[i, 0, l] -= push * dx
-                    pos[i, 1, l] -= push * dy
-                    pos[j, 0, l] += push * dx
-                    pos[j, 1, l] += push * dy
+                    pos[i, 0, la] -= push * dx
+                    pos[i, 1, la] -= push * dy
+                    pos[j, 0, la] += push * dx
+                    pos[j, 1, la] += push * dy
                     if push > 0.0:
-                        active[l] |= 2
+                        active[la] |= 2
             more = False
-            for l in range(L):
-                active[l] = 1 if active[l] & 2 else 0    # another pass only where one moved
-                more = more or active[l] == 1
+            for la in range(L):
+                active[la] = 1 if active[la] & 2 else 0    # another pass only where one moved
+                more = more or active[la] == 1
             if not more:
                 break
     if P.goal_solid == 1:
         gmin = P.r + P.goal_radius
         for i in range(N):
-            for l in range(L):
-                dx = pos[i, 0, l] - gx
-                dy = pos[i, 1, l] - gy
+            for la in range(L):
+                dx = pos[i, 0, la] - gx
+                dy = pos[i, 1, la] - gy
                 d2 = dx * dx + dy * dy
                 if d2 < gmin * gmin:
                     d = math.sqrt(d2)
                     if d < 1e-12:
                         dx, dy, d = 1.0, 0.0, 1.0
-                    pos[i, 0, l] = gx + dx / d * gmin
-                    pos[i, 1, l] = gy + dy / d * gmin
+                    pos[i, 0, la] = gx + dx / d * gmin
+                    pos[i, 1, la] = gy + dy / d * gmin
 
 
 @njit(cache=True, error_model='numpy')
@@ -312,23 +311,23 @@ def flock_cost_lanes(pos, gx, gy, P, cx, cy, out):
     """kernels.flock_cost in every lane: out (L,); cx, cy (L,) work arrays."""
     L = pos.shape[2]
     n = P.n
-    for l in range(L):
-        cx[l] = 0.0
-        cy[l] = 0.0
+    for la in range(L):
+        cx[la] = 0.0
+        cy[la] = 0.0
     for i in range(P.m, P.m + n):
-        for l in range(L):
-            cx[l] += pos[i, 0, l]
-            cy[l] += pos[i, 1, l]
-    for l in range(L):
-        cx[l] /= n
-        cy[l] /= n
-        out[l] = 0.0
+        for la in range(L):
+            cx[la] += pos[i, 0, la]
+            cy[la] += pos[i, 1, la]
+    for la in range(L):
+        cx[la] /= n
+        cy[la] /= n
+        out[la] = 0.0
     for i in range(P.m, P.m + n):
-        for l in range(L):
-            out[l] += (cx[l] - pos[i, 0, l]) ** 2 + (cy[l] - pos[i, 1, l]) ** 2
-    for l in range(L):
-        goal2 = (cx[l] - gx) ** 2 + (cy[l] - gy) ** 2
-        out[l] = out[l] * goal2 / (4.0 * n * P.r * P.r) * P.fitness_scale
+        for la in range(L):
+            out[la] += (cx[la] - pos[i, 0, la]) ** 2 + (cy[la] - pos[i, 1, la]) ** 2
+    for la in range(L):
+        goal2 = (cx[la] - gx) ** 2 + (cy[la] - gy) ** 2
+        out[la] = out[la] * goal2 / (4.0 * n * P.r * P.r) * P.fitness_scale
 
 
 class LaneScratch(NamedTuple):
@@ -362,8 +361,8 @@ class LaneScratch(NamedTuple):
 def make_lane_scratch(N, L):
     C = max(N * (N - 1) // 2, 1)
     order = np.empty((L, N), np.int64)
-    for l in range(L):
-        order[l] = np.arange(N)
+    for la in range(L):
+        order[la] = np.arange(N)
     z = np.zeros
     return LaneScratch(z((N, 2, L)), z((N, 2, L)), z((N, 2, L)), z((N, 5, L)),
                        z((L, C, 2), np.int64), z(L, np.int64), order, z((L, C, 2), np.int64),
@@ -375,7 +374,7 @@ def make_lane_scratch(N, L):
 
 @njit(cache=True, error_model='numpy')
 def _lane_candidates(pos, P, S):
-    """kernels.contact_candidates in every lane: S.pairs[l, :S.npairs[l]].
+    """kernels.contact_candidates in every lane: S.pairs[la, :S.npairs[la]].
 
     Up to SWEEP_MIN_AGENTS robots every pair is tested in all lanes at once and appended to
     the lists of the lanes where it is close, which keeps each lane's (i, j) order.
@@ -383,37 +382,37 @@ def _lane_candidates(pos, P, S):
     L = pos.shape[2]
     N = P.m + P.n
     if N > kernels.SWEEP_MIN_AGENTS:
-        for l in range(L):
-            W = ContactWork(S.order[l], S.found[l], S.first[l], S.cand[l], S.rounds[l],
-                            S.next_free[l], S.per_round[l], S.nrounds[l], S.push[l])
-            S.npairs[l] = kernels.contact_candidates(pos[:, :, l], P, S.pairs[l], W)
+        for la in range(L):
+            W = ContactWork(S.order[la], S.found[la], S.first[la], S.cand[la], S.rounds[la],
+                            S.next_free[la], S.per_round[la], S.nrounds[la], S.push[la])
+            S.npairs[la] = kernels.contact_candidates(pos[:, :, la], P, S.pairs[la], W)
         return
     lim = 2.0 * P.r + P.contact_margin
     lim2 = lim * lim
     close = S.kind
-    for l in range(L):
-        S.npairs[l] = 0
+    for la in range(L):
+        S.npairs[la] = 0
     for i in range(N):
         for j in range(i + 1, N):
             some = 0
-            for l in range(L):
-                dx = pos[j, 0, l] - pos[i, 0, l]
-                dy = pos[j, 1, l] - pos[i, 1, l]
+            for la in range(L):
+                dx = pos[j, 0, la] - pos[i, 0, la]
+                dy = pos[j, 1, la] - pos[i, 1, la]
                 c = 0 if dx >= lim or dx <= -lim or not dx * dx + dy * dy < lim2 else 1
-                close[l] = c
+                close[la] = c
                 some += c
             if some == 0:
                 continue
-            for l in range(L):
-                if close[l] == 1:
-                    k = S.npairs[l]
-                    S.cand[l, k, 0] = i
-                    S.cand[l, k, 1] = j
-                    S.npairs[l] = k + 1
-    for l in range(L):
-        W = ContactWork(S.order[l], S.found[l], S.first[l], S.cand[l], S.rounds[l],
-                        S.next_free[l], S.per_round[l], S.nrounds[l], S.push[l])
-        kernels.resolution_order(S.cand[l], S.npairs[l], N, S.pairs[l], W)
+            for la in range(L):
+                if close[la] == 1:
+                    k = S.npairs[la]
+                    S.cand[la, k, 0] = i
+                    S.cand[la, k, 1] = j
+                    S.npairs[la] = k + 1
+    for la in range(L):
+        W = ContactWork(S.order[la], S.found[la], S.first[la], S.cand[la], S.rounds[la],
+                        S.next_free[la], S.per_round[la], S.nrounds[la], S.push[la])
+        kernels.resolution_order(S.cand[la], S.npairs[la], N, S.pairs[la], W)
 
 
 @njit(cache=True)
@@ -445,18 +444,18 @@ def _run_group(w0, L, pos0, theta0, keys, tables, P, counts, frame_every, frames
     theta = np.empty((N, L))
     skeys = np.empty(L, np.uint64)
     lkeys = np.empty(L, np.uint64)
-    for l in range(L):
-        lkeys[l] = keys[w0 + l]
-        skeys[l] = stream_key(keys[w0 + l], STREAM_WHEEL)
+    for la in range(L):
+        lkeys[la] = keys[w0 + la]
+        skeys[la] = stream_key(keys[w0 + la], STREAM_WHEEL)
         for i in range(N):
-            pos[i, 0, l] = pos0[w0 + l, i, 0]
-            pos[i, 1, l] = pos0[w0 + l, i, 1]
-            theta[i, l] = theta0[w0 + l, i]
+            pos[i, 0, la] = pos0[w0 + la, i, 0]
+            pos[i, 1, la] = pos0[w0 + la, i, 1]
+            theta[i, la] = theta0[w0 + la, i]
     S = make_lane_scratch(N, L)
     for i in range(N):
-        for l in range(L):
-            S.cs[i, 0, l] = math.cos(theta[i, l])
-            S.cs[i, 1, l] = math.sin(theta[i, l])
+        for la in range(L):
+            S.cs[i, 0, la] = math.cos(theta[i, la])
+            S.cs[i, 1, la] = math.sin(theta[i, la])
     readings = np.zeros((P.m, L), np.int64)
     cmd = np.zeros((P.m, 2, L))
     fitness = np.zeros(L)
@@ -467,35 +466,35 @@ def _run_group(w0, L, pos0, theta0, keys, tables, P, counts, frame_every, frames
             _frame(pos, theta, w0, k // frame_every, frames)
         sense_lanes(pos, S.cs, k, lkeys, P, S.best, S.kind, S.cost, readings)
         for i in range(P.m):
-            for l in range(L):
-                r = readings[i, l]
-                cmd[i, 0, l] = tables[w0 + l, r, 0]
-                cmd[i, 1, l] = tables[w0 + l, r, 1]
+            for la in range(L):
+                r = readings[i, la]
+                cmd[i, 0, la] = tables[w0 + la, r, 0]
+                cmd[i, 1, la] = tables[w0 + la, r, 1]
                 if record_counts:
-                    counts[w0 + l, k, r] += 1
+                    counts[w0 + la, k, r] += 1
         advance_tick_lanes(pos, theta, cmd, skeys, k, P, S)
-        for l in range(L):
-            fitness[l] += (k + 1) * S.cost[l]
+        for la in range(L):
+            fitness[la] += (k + 1) * S.cost[la]
     if record_frames and P.ticks % frame_every == 0:
         _frame(pos, theta, w0, P.ticks // frame_every, frames)
     gx, gy = goal_at(P.ticks * P.period, P)
-    for l in range(L):
-        w = w0 + l
-        out[w, 0] = fitness[l]
-        out[w, 1] = kernels.sheep_in_goal(pos[:, :, l], gx, gy, P)
+    for la in range(L):
+        w = w0 + la
+        out[w, 0] = fitness[la]
+        out[w, 1] = kernels.sheep_in_goal(pos[:, :, la], gx, gy, P)
         for i in range(N):
-            out[w, 2 + 3 * i] = pos[i, 0, l]
-            out[w, 3 + 3 * i] = pos[i, 1, l]
-            out[w, 4 + 3 * i] = theta[i, l]
+            out[w, 2 + 3 * i] = pos[i, 0, la]
+            out[w, 3 + 3 * i] = pos[i, 1, la]
+            out[w, 4 + 3 * i] = theta[i, la]
 
 
 @njit(cache=True)
 def _frame(pos, theta, w0, f, frames):
-    for l in range(pos.shape[2]):
+    for la in range(pos.shape[2]):
         for i in range(pos.shape[0]):
-            frames[w0 + l, f, i, 0] = pos[i, 0, l]
-            frames[w0 + l, f, i, 1] = pos[i, 1, l]
-            frames[w0 + l, f, i, 2] = theta[i, l]
+            frames[w0 + la, f, i, 0] = pos[i, 0, la]
+            frames[w0 + la, f, i, 1] = pos[i, 1, la]
+            frames[w0 + la, f, i, 2] = theta[i, la]
 
 
 @njit(parallel=True, cache=True)
