@@ -149,7 +149,10 @@ def wheel_commands_lanes(pos, cs, cmd, P, fx, fy, feared, out):
 
 @njit(cache=True, inline='always')
 def _sheep_force_lanes(i, pos, P, fx, fy, feared):
-    """kernels.sheep_force (without occlusion) in every lane: a skipped term leaves F as it is."""
+    """kernels.sheep_force (without occlusion) in every lane: a skipped term leaves F as it is.
+
+    A term that no lane uses (out of range everywhere) is not computed at all.
+    """
     L = pos.shape[2]
     rng = P.range_shepherd
     ck = P.c_shepherd * P.force_unit * P.force_unit
@@ -158,12 +161,21 @@ def _sheep_force_lanes(i, pos, P, fx, fy, feared):
         fy[la] = 0.0
         feared[la] = False
     for k in range(P.m):
+        some = 0
         for la in range(L):
             dx = pos[i, 0, la] - pos[k, 0, la]
             dy = pos[i, 1, la] - pos[k, 1, la]
             d2 = dx * dx + dy * dy
             near = not (dx > rng or dx < -rng or d2 > rng * rng)
             feared[la] = feared[la] or near
+            some += 1 if near and not d2 < 1e-18 else 0
+        if some == 0:
+            continue                         # out of range in every lane: nothing to add
+        for la in range(L):
+            dx = pos[i, 0, la] - pos[k, 0, la]
+            dy = pos[i, 1, la] - pos[k, 1, la]
+            d2 = dx * dx + dy * dy
+            near = not (dx > rng or dx < -rng or d2 > rng * rng)
             use = near and not d2 < 1e-18
             mag = ck / (d2 * math.sqrt(d2))
             fx[la] = fx[la] + mag * dx if use else fx[la]
@@ -178,6 +190,15 @@ def _sheep_force_lanes(i, pos, P, fx, fy, feared):
     override = P.fear_overrides == 1
     for k in range(P.m, P.m + P.n):
         if k == i:
+            continue
+        some = 0
+        for la in range(L):
+            dx = pos[i, 0, la] - pos[k, 0, la]
+            dy = pos[i, 1, la] - pos[k, 1, la]
+            d2 = dx * dx + dy * dy
+            some += 0 if (dx > rng or dx < -rng or d2 < 1e-18 or d2 > rng * rng
+                          or (override and feared[la])) else 1
+        if some == 0:
             continue
         for la in range(L):
             dx = pos[i, 0, la] - pos[k, 0, la]
