@@ -21,6 +21,7 @@ from . import kernels, paper
 from .kernels import ContactWork, goal_at, stream_key, STREAM_WHEEL, uniform_pair
 
 LANES = 8     # worlds per group: one AVX-512 vector of doubles
+MIN_LANES = 4  # smaller groups, and flocks above kernels.SWEEP_MIN_AGENTS, run one world a thread
 
 SIGHT_RAY, SIGHT_CONE, SIGHT_GENERAL = 0, 1, 2
 

@@ -1,7 +1,8 @@
 """The fast engine: whole trials in numba, groups of worlds in parallel over threads.
 
 Each thread steps a group of up to `lanes.LANES` worlds together, worlds innermost
-(lanes.py); a trial's digits do not depend on the group it runs in.
+(lanes.py), or one world at a time (kernels.run_batch) where that is faster; a trial's digits
+do not depend on the group it runs in.
 """
 from __future__ import annotations
 
@@ -43,9 +44,17 @@ class FastEngine:
                 progress(min(lo + chunk, len(seeds)))
         return TrialResults.concat(parts)
 
-    def lanes(self, trials: int) -> int:
-        """Worlds per lane group: up to LANES, fewer when that leaves a thread idle."""
-        return max(1, min(lanes.LANES, -(-trials // self.jobs)))
+    def lanes(self, trials: int, agents: int) -> int:
+        """Worlds per lane group: up to LANES, fewer when that leaves a thread idle.
+
+        1 (one world per thread, kernels.run_batch) above SWEEP_MIN_AGENTS robots or for groups
+        of fewer than MIN_LANES worlds, where lane groups were measured slower. Either way the
+        digits are the same.
+        """
+        group = min(lanes.LANES, -(-trials // self.jobs))
+        if agents > kernels.SWEEP_MIN_AGENTS or group < lanes.MIN_LANES:
+            return 1
+        return group
 
     def _run_chunk(self, scn, tables, seeds, counts, frame_every):
         P = kernels.kernel_params(scn)
@@ -55,8 +64,13 @@ class FastEngine:
         nf = P.ticks // frame_every + 1 if frame_every else 0
         frames = np.zeros((W, nf, N, 3) if frame_every else (0, 1, N, 3))
         out = np.zeros((W, 2 + 3 * N))
-        lanes.run_batch(pos0, theta0, keys, tables, P, cnt, max(frame_every, 1), frames, out,
-                        self.lanes(W))
+        group = self.lanes(W, N)
+        if group > 1:
+            lanes.run_batch(pos0, theta0, keys, tables, P, cnt, max(frame_every, 1), frames, out,
+                            group)
+        else:
+            kernels.run_batch(pos0, theta0, keys, tables, P, cnt, max(frame_every, 1), frames,
+                              out)
         goal = np.array([kernels.goal_at(P.ticks * P.period, P)] * W)
         return TrialResults(
             seeds=seeds, fitness=out[:, 0].copy(), in_goal=out[:, 1].astype(np.int64),
