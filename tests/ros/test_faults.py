@@ -12,7 +12,7 @@ from shepherd_sim.world import World
 
 TIMEOUT = 0.05  # s, lockstep deadline where only the test's own commands are late
 LIVE_TIMEOUT = 0.2  # s, deadline with live controllers: ample on two busy cores
-LOST_AFTER = 4.0  # s without a command before a robot counts as lost (default 5 s); longer
+LOST_AFTER = 4.0  # s without a command before a robot counts as lost (default 15 s); longer
 # than the 3 s after which Fast DDS resends a dropped sample, which a busy machine sees
 
 

@@ -12,7 +12,7 @@
     mode: lockstep  # lockstep: tick k advances when all m commands for tick k arrived (or the missing robots are lost); realtime: a wall timer steps with the latest commands (read at reset)
     seed: 0  # seed of the trial built at start-up (reset_world sets it)
     timeout: 0.5  # lockstep: after this wall-clock time without all commands of a tick the sim warns and keeps waiting; a lost shepherd is waited for this long only [s]
-    lost_after: 5.0  # lockstep: a shepherd without a command for this long is declared lost; only then on_missing applies and a missed deadline is counted [s]
+    lost_after: 15.0  # lockstep: a shepherd without a command for this long is declared lost; only then on_missing applies and a missed deadline is counted [s]
     on_missing: hold  # a lost shepherd: hold = reuse its last command, stop = zero wheel speeds
     real_time_factor: 1.0  # realtime: simulated seconds per wall-clock second
     autostart: false  # run the trial to its end on start-up and after every reset, once all controllers are discovered

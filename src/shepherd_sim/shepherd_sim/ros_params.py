@@ -35,7 +35,7 @@ class SimNodeConfig:
     timeout: float = param(0.5, 's', 'lockstep: after this wall-clock time without all commands '
                            'of a tick the sim warns and keeps waiting; a lost shepherd is waited '
                            'for this long only', lo=0, lo_open=True)
-    lost_after: float = param(5.0, 's', 'lockstep: a shepherd without a command for this long is '
+    lost_after: float = param(15.0, 's', 'lockstep: a shepherd without a command for this long is '
                               'declared lost; only then on_missing applies and a missed deadline '
                               'is counted', lo=0, lo_open=True)
     on_missing: str = param('hold', '', 'a lost shepherd: hold = reuse its last command, stop = '
