@@ -1,4 +1,4 @@
-"""Candidate evaluation in-process: genomes -> controllers (Eq. 5) -> trials on an engine."""
+"""Candidate evaluation: genomes -> controllers (Eq. 5) -> trials on an engine (or a cluster)."""
 from __future__ import annotations
 
 import numpy as np
@@ -10,9 +10,15 @@ from shepherd_sim.engines import make_engine
 class EngineEvaluator:
     """`evaluate(genomes (G, 2d), seeds (G, N)) -> (mean F (G,), mean success (G,))`."""
 
-    def __init__(self, scenario, engine: str = 'fast', jobs: int | None = None):
+    def __init__(self, scenario, engine='fast', jobs: int | None = None):
+        """`engine`: a name for make_engine, or an engine object (a ClusterEngine)."""
         self.scenario = scenario
-        self.engine = make_engine(engine, jobs)
+        self.engine = make_engine(engine, jobs) if isinstance(engine, str) else engine
+
+    def stop(self) -> None:
+        """Make waiting calls return early (engines that wait for remote work)."""
+        if hasattr(self.engine, 'stop'):
+            self.engine.stop()
 
     def __call__(self, genomes, seeds, per_trial: bool = False):
         genomes = np.atleast_2d(np.asarray(genomes, dtype=float))

@@ -9,14 +9,21 @@ Seeds: generation g of run k draws its N start configurations from
 derive_seed(seed, k, g) (shared by all candidates, common random numbers) or from
 derive_seed(seed, k, g, c) for candidate c when `shared_starts` is false. Post-evaluation
 uses the same `post_trials` seeds, derive_seed(seed, POST_SALT), for every run's final best.
+
+pycma draws its samples from numpy's global RNG. Each run keeps its own copy of that state
+(`RunRng`) and installs it only around ask and tell, under one lock, so runs may proceed
+concurrently in threads (`shepherd evolve --cluster`) and still give the digits of a
+serial run.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 import json
 import os
 from pathlib import Path
 import pickle
+import threading
 import time
 from typing import Callable
 
@@ -32,6 +39,10 @@ POST_SALT = 0x5057  # 'PW': post-evaluation seeds
 CMA_SEED_SALT = 0xC3A
 
 Evaluate = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+class Interrupted(Exception):
+    """A run was asked to stop; every finished generation is checkpointed."""
 
 
 @dataclass
@@ -98,29 +109,57 @@ def load_checkpoint(run_dir: Path):
         return pickle.load(f)
 
 
+_RNG_LOCK = threading.Lock()
+
+
+class RunRng:
+    """One run's copy of numpy's global RNG state, installed only while CMA-ES uses it."""
+
+    def __init__(self, state=None):
+        self.state = state
+
+    @contextmanager
+    def active(self):
+        with _RNG_LOCK:
+            if self.state is not None:
+                np.random.set_state(self.state)
+            try:
+                yield
+            finally:
+                self.state = np.random.get_state()
+
+
 def evolve_run(cfg: EvolutionConfig, run: int, evaluate: Evaluate, run_dir: Path, *,
-               resume: bool = False, progress: Callable[[GenerationRecord], None] | None = None
-               ) -> RunResult:
-    """One evolution of `cfg.generations` generations, checkpointed after each one."""
+               resume: bool = False, progress: Callable[[GenerationRecord], None] | None = None,
+               stop: threading.Event | None = None) -> RunResult:
+    """One evolution of `cfg.generations` generations, checkpointed after each one.
+
+    `stop` (set by another thread) ends the run before its next generation (Interrupted).
+    """
     import cma
     run_dir.mkdir(parents=True, exist_ok=True)
     ck = load_checkpoint(run_dir) if resume else None
     if ck is not None:
-        es = cma.CMAEvolutionStrategy.__new__(cma.CMAEvolutionStrategy)
         es = pickle.loads(ck['es'])
-        np.random.set_state(ck['np_random_state'])
+        rng = RunRng(ck['np_random_state'])
         records = [GenerationRecord(**r) for r in ck['records']]
         last_X, last_f = ck['last_X'], ck['last_f']
     else:
-        es = new_strategy(cfg, run)
+        rng = RunRng()
+        with rng.active():
+            es = new_strategy(cfg, run)
         records, last_X, last_f = [], None, None
     log = run_dir / 'log.jsonl'
     log.write_text(''.join(json.dumps(asdict(r)) + '\n' for r in records))
     for gen in range(len(records), cfg.generations):
         t0 = time.perf_counter()
-        X = np.array(es.ask())
+        if stop is not None and stop.is_set():
+            raise Interrupted(f'run {run} stopped before generation {gen + 1}')
+        with rng.active():
+            X = np.array(es.ask())
         fit, succ = evaluate(X, generation_seeds(cfg, run, gen))
-        es.tell(list(X), list(fit))
+        with rng.active():
+            es.tell(list(X), list(fit))
         b = int(np.argmin(fit))
         rec = GenerationRecord(
             run=run, generation=gen + 1, best=float(fit[b]), mean=float(np.mean(fit)),
@@ -134,7 +173,7 @@ def evolve_run(cfg: EvolutionConfig, run: int, evaluate: Evaluate, run_dir: Path
         with open(log, 'a') as f:
             f.write(json.dumps(asdict(rec)) + '\n')
         _atomic_write(run_dir / 'checkpoint.pkl', pickle.dumps({
-            'es': es.pickle_dumps(), 'np_random_state': np.random.get_state(),
+            'es': es.pickle_dumps(), 'np_random_state': rng.state,
             'records': [asdict(r) for r in records], 'last_X': last_X, 'last_f': last_f}))
         if progress is not None:
             progress(rec)
@@ -158,13 +197,14 @@ class PostEvaluation:
 
 def post_evaluate(cfg: EvolutionConfig, results: list[RunResult], evaluate: Evaluate,
                   out_dir: Path) -> tuple[list[PostEvaluation], int]:
-    """Re-evaluate every run's final best on the same `post_trials` new trials; pick the best."""
+    """Re-evaluate every run's final best on the same `post_trials` new trials; pick the best.
+
+    All finals go to `evaluate` in one call, so a cluster runs them side by side.
+    """
     seeds = post_seeds(cfg)
-    rows = []
-    for r in results:
-        fit, succ = evaluate_trials(evaluate, np.array([r.final_genome]), seeds)
-        rows.append(PostEvaluation(r.run, float(fit.mean()), float(fit.std()),
-                                   float(succ.mean()), float(succ.std())))
+    fit, succ = evaluate_trials(evaluate, np.array([r.final_genome for r in results]), seeds)
+    rows = [PostEvaluation(r.run, float(f.mean()), float(f.std()), float(s.mean()),
+                           float(s.std())) for r, f, s in zip(results, fit, succ)]
     best = min(range(len(rows)), key=lambda i: rows[i].fitness_mean)
     with open(out_dir / 'post_evaluation.csv', 'w') as f:
         f.write('run,fitness_mean,fitness_std,success_mean,success_std,selected\n')

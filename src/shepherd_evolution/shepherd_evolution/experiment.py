@@ -22,6 +22,7 @@ import platform
 import socket
 import subprocess
 import sys
+import threading
 import time
 from typing import Callable, Mapping
 
@@ -185,6 +186,35 @@ def completed_generations(out, cfg: EvolutionConfig) -> int:
     return done
 
 
+def _concurrent_runs(cfg, out, evaluate, resume, progress) -> list[RunResult]:
+    """Every run in its own thread; the first failure (or Ctrl-C) stops the others."""
+    from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
+    stop = threading.Event()
+    lock = threading.Lock()
+
+    def report(rec):
+        if progress is not None:
+            with lock:
+                progress(rec)
+
+    pool = ThreadPoolExecutor(max_workers=cfg.runs, thread_name_prefix='run')
+    futures = [pool.submit(evolve_run, cfg, run, evaluate, run_dir(out, run), resume=resume,
+                           progress=report, stop=stop) for run in range(cfg.runs)]
+    try:
+        wait(futures, return_when=FIRST_EXCEPTION)
+        failed = [f for f in futures if f.done() and f.exception() is not None]
+        if failed:
+            raise failed[0].exception()
+        return [f.result() for f in futures]
+    except BaseException:
+        stop.set()
+        if hasattr(evaluate, 'stop'):
+            evaluate.stop()
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 @dataclass
 class ExperimentResult:
     results: list            # RunResult per run
@@ -194,19 +224,22 @@ class ExperimentResult:
 
 
 def run_experiment(cfg: EvolutionConfig, out, evaluate, *, resume: bool = False,
-                   progress: Callable[[GenerationRecord], None] | None = None
-                   ) -> ExperimentResult:
+                   progress: Callable[[GenerationRecord], None] | None = None,
+                   concurrent: bool = False) -> ExperimentResult:
     """All runs (each resumable), then post-evaluation and DIR/best.yaml.
 
     `prepare` must have been called. `progress` sees every new GenerationRecord; an
     exception it raises stops the experiment with every finished generation saved.
+    `concurrent`: one thread (one CMA-ES driver) per run, all calling `evaluate` at once
+    (a cluster evaluator); the results are those of the serial order.
     """
     out = Path(out)
     t0 = time.perf_counter()
-    results: list[RunResult] = []
-    for run in range(cfg.runs):
-        results.append(evolve_run(cfg, run, evaluate, run_dir(out, run), resume=resume,
-                                  progress=progress))
+    if concurrent and cfg.runs > 1:
+        results = _concurrent_runs(cfg, out, evaluate, resume, progress)
+    else:
+        results = [evolve_run(cfg, run, evaluate, run_dir(out, run), resume=resume,
+                              progress=progress) for run in range(cfg.runs)]
     if cfg.post_trials > 0:
         post, best = post_evaluate(cfg, results, evaluate, out)
     else:

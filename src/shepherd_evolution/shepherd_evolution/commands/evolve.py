@@ -46,6 +46,8 @@ def add_arguments(parser):
     parser.add_argument('--resume', action='store_true',
                         help='continue the (killed) experiment in --out')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
+    from ..distributed.cluster import add_cluster_arguments
+    add_cluster_arguments(parser)
 
 
 def resolve(args):
@@ -102,18 +104,29 @@ def _set_items(items) -> dict:
 def run(args) -> int:
     from pathlib import Path
 
+    from ..distributed.cluster import check_options
+
     if args.jobs is not None and args.jobs < 1:
         raise ShepherdError(f'--jobs {args.jobs} must be >= 1')
+    check_options(args)
     cfg = resolve(args)
     out = Path(args.out)
 
     from ..evaluation import EngineEvaluator
     from ..experiment import completed_generations, prepare, run_experiment
 
-    cfg = prepare(out, cfg, resume=args.resume, extra={'jobs': args.jobs})
+    extra = {'jobs': args.jobs}
+    if args.cluster:
+        from ..distributed.cluster import cluster_engine
+        engine = cluster_engine(args, cfg.engine)      # connect before touching --out
+        extra['cluster'] = {'address': args.cluster, 'task_cpus': args.task_cpus,
+                            'chunk': args.chunk}
+    cfg = prepare(out, cfg, resume=args.resume, extra=extra)
+    done = completed_generations(out, cfg) if args.resume else 0
+    if args.cluster:
+        return _run_on_cluster(args, cfg, out, done, engine)
     evaluate = EngineEvaluator(cfg.scenario, cfg.engine, args.jobs)
     total = cfg.runs * cfg.generations
-    done = completed_generations(out, cfg) if args.resume else 0
     bar = _progress(total, done, args.quiet)
 
     def progress(rec):
@@ -125,6 +138,39 @@ def run(args) -> int:
         res = run_experiment(cfg, out, evaluate, resume=args.resume, progress=progress)
     finally:
         bar.close()
+    _print_result(cfg, out, res)
+    return 0
+
+
+def _run_on_cluster(args, cfg, out, done, engine) -> int:
+    """Every run at once, one CMA-ES driver thread per run; one bar over the cluster's trials."""
+    from ..evaluation import EngineEvaluator
+    from ..experiment import run_experiment
+
+    per_gen = cfg.popsize * cfg.trials
+    total = cfg.runs * (cfg.generations * per_gen + cfg.post_trials)
+    bar = _progress(total, done * per_gen, args.quiet, unit='trial')
+    engine.on_trials = bar.update
+    bar.set_description(f'evolve on {engine.describe()}')
+    gens = [done]
+
+    def progress(rec):
+        gens[0] += 1
+        bar.set_postfix_str(f'{gens[0]}/{cfg.runs * cfg.generations} generations, '
+                            f'run {rec.run + 1} gen {rec.generation} best {rec.best:.4g}',
+                            refresh=False)
+
+    try:
+        res = run_experiment(cfg, out, EngineEvaluator(cfg.scenario, engine),
+                             resume=args.resume, progress=progress, concurrent=True)
+    finally:
+        bar.close()
+    _print_result(cfg, out, res)
+    print(engine.summary())
+    return 0
+
+
+def _print_result(cfg, out, res) -> None:
     chosen = res.results[res.best]
     line = f'best: run {chosen.run}, final fitness {chosen.final_fitness:.4g}'
     if res.post:
@@ -133,10 +179,9 @@ def run(args) -> int:
                  f'{p.fitness_mean:.4g}, success {p.success_mean:.3f}')
     print(line)
     print(f'wrote {out / "best.yaml"}')
-    return 0
 
 
-def _progress(total, done, quiet):
+def _progress(total, done, quiet, unit='gen'):
     from tqdm import tqdm
-    return tqdm(total=total, initial=done, unit='gen', desc='evolve', file=sys.stderr,
+    return tqdm(total=total, initial=done, unit=unit, desc='evolve', file=sys.stderr,
                 disable=quiet, dynamic_ncols=True, smoothing=0.1)

@@ -1,0 +1,174 @@
+"""Connecting to a Ray cluster: the --cluster option, address checks and one-line errors.
+
+ADDRESS is one of
+
+- ``auto``: an existing cluster (RAY_ADDRESS, else the one `ray start` began on this machine);
+- ``ray://HOST:PORT``: a cluster's Ray Client server (`ray start --head` listens on 10001);
+- ``local``: a private Ray instance on this machine, bound to 127.0.0.1, stopped at exit.
+
+Ray is imported here, lazily, and only when a command is given --cluster.
+"""
+from __future__ import annotations
+
+import os
+import re
+import socket
+
+from shepherd_sim.errors import ConfigError, ShepherdError
+
+ADDRESSES = ('auto', 'ray://HOST:PORT', 'local')
+CLIENT = re.compile(r'^ray://(?P<host>\[[^\]]+\]|[^:/\s]+):(?P<port>\d{1,5})$')
+# Loopback only for the private instance (Ray otherwise binds the machine's public address).
+LOOPBACK = '127.0.0.1'
+CONNECT_TIMEOUT = 3.0     # s, TCP check of a ray:// address before Ray's own (slow) retries
+
+
+class ClusterError(ShepherdError):
+    """The cluster cannot be used: unreachable, wrong version, bad address."""
+
+
+def add_cluster_arguments(parser) -> None:
+    """--cluster, --task-cpus and --chunk (shared by every command that simulates)."""
+    g = parser.add_argument_group('cluster (Ray)')
+    g.add_argument('--cluster', metavar='ADDRESS', default=None,
+                   help='run the trials as Ray tasks: auto (an existing cluster), '
+                        'ray://HOST:PORT (Ray Client) or local (a private instance on this '
+                        'machine); default: in-process')
+    g.add_argument('--task-cpus', type=int, default=None, metavar='C',
+                   help='CPUs of one Ray task = its numba threads (default: 1)')
+    g.add_argument('--chunk', type=int, default=None, metavar='TRIALS',
+                   help='trials per Ray task (default: about 4 tasks per CPU of the cluster)')
+
+
+def parse_address(text: str) -> str:
+    """The address as given, when it is one of ADDRESSES; else a ConfigError."""
+    address = (text or '').strip()
+    if address in ('auto', 'local'):
+        return address
+    m = CLIENT.match(address)
+    if m and 1 <= int(m['port']) <= 65535:
+        return address
+    raise ConfigError(f'--cluster {text!r} is not allowed; use one of: {", ".join(ADDRESSES)}')
+
+
+def check_options(args) -> None:
+    """Reject cluster-only options without --cluster, and in-process options with it."""
+    cluster = getattr(args, 'cluster', None)
+    if cluster is None:
+        for opt in ('task_cpus', 'chunk'):
+            if getattr(args, opt, None) is not None:
+                raise ConfigError(f'--{opt.replace("_", "-")} needs --cluster ADDRESS')
+        return
+    parse_address(cluster)
+    if getattr(args, 'jobs', None) is not None:
+        raise ConfigError('--jobs sets in-process threads; with --cluster use --task-cpus')
+    for opt in ('task_cpus', 'chunk'):
+        v = getattr(args, opt, None)
+        if v is not None and v < 1:
+            raise ConfigError(f'--{opt.replace("_", "-")}={v} must be >= 1')
+
+
+def _reachable(host: str, port: int) -> str | None:
+    """None when a TCP connection to host:port opens, else the reason."""
+    try:
+        with socket.create_connection((host.strip('[]'), port), timeout=CONNECT_TIMEOUT):
+            return None
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
+
+
+def _one_line(exc) -> str:
+    return ' '.join(str(exc).split())
+
+
+def connect(address: str, *, num_cpus: int | None = None, temp_dir: str | None = None):
+    """Join (or start, for ``local``) the cluster; returns the ray module.
+
+    Already connected (a report running several figures, a test fixture): reuse it.
+    """
+    address = parse_address(address)
+    if address == 'local':
+        # Must be set before ray is imported: every process of the instance binds loopback.
+        os.environ.setdefault('RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER', '0')
+    import ray
+    if ray.is_initialized():
+        return ray
+    if address == 'auto':
+        _check_auto(ray)
+    m = CLIENT.match(address)
+    if m:
+        why = _reachable(m['host'], int(m['port']))
+        if why is not None:
+            raise ClusterError(f'--cluster {address}: cannot reach the Ray Client server ({why}); '
+                               'is `ray start --head` running there, with port '
+                               f'{m["port"]} open?')
+    kwargs = {'include_dashboard': False, 'log_to_driver': False,
+              'configure_logging': True, 'logging_level': 'warning'}
+    if address == 'local':
+        kwargs.update(address='local', num_cpus=num_cpus, _node_ip_address=LOOPBACK)
+        if temp_dir:
+            kwargs['_temp_dir'] = temp_dir
+    else:
+        kwargs = {'address': address, 'log_to_driver': False, 'logging_level': 'warning'}
+    try:
+        ray.init(**kwargs)
+    except (ConnectionError, RuntimeError, ValueError, TimeoutError, OSError) as exc:
+        raise ClusterError(_describe(address, exc)) from None
+    except Exception as exc:  # grpc and Ray Client errors have no common base class
+        raise ClusterError(_describe(address, exc)) from None
+    return ray
+
+
+def _check_auto(ray) -> None:
+    """Fail fast when `auto` resolves to nothing or to a dead head (a stale session file)."""
+    try:
+        from ray._private.services import canonicalize_bootstrap_address_or_die
+        where = canonicalize_bootstrap_address_or_die('auto')
+    except ConnectionError:
+        raise ClusterError('--cluster auto: no running Ray cluster found (start one with '
+                           '`ray start --head`, or set RAY_ADDRESS)') from None
+    except (ImportError, ValueError):
+        return              # let ray.init report it
+    host, _, port = str(where).rpartition(':')
+    if host and port.isdigit() and not str(where).startswith('ray://'):
+        why = _reachable(host, int(port))
+        if why is not None:
+            raise ClusterError(f'--cluster auto: the Ray head at {where} is not reachable '
+                               f'({why}); is the cluster still running?')
+
+
+def _describe(address: str, exc: Exception) -> str:
+    text = _one_line(exc)
+    m = re.search(r'cluster was started with: Ray: (\S+) Python: (\S+) This process on .*? '
+                  r'was started with: Ray: (\S+) Python: (\S+)', text)
+    if m:
+        return (f'--cluster {address}: Ray/Python version mismatch: the cluster runs Ray '
+                f'{m[1]} on Python {m[2]}, this machine Ray {m[3]} on Python {m[4]}; install '
+                'the same versions on both (scripts/setup pins them)')
+    if 'version' in text.lower() and 'mismatch' in text.lower():
+        return f'--cluster {address}: Ray/Python version mismatch: {text}'
+    if address == 'auto' and ('Could not find any running Ray instance' in text
+                              or 'Could not read' in text):
+        return ('--cluster auto: no running Ray cluster found (start one with `ray start '
+                '--head`, or set RAY_ADDRESS)')
+    return f'--cluster {address}: cannot connect: {text}'
+
+
+def cluster_engine(args, engine_name: str = 'fast', *, on_trials=None):
+    """Connect to --cluster and return a ClusterEngine, or None without --cluster."""
+    check_options(args)
+    if getattr(args, 'cluster', None) is None:
+        return None
+    connect(args.cluster)
+    from .ray_evaluator import ClusterEngine
+    return ClusterEngine(engine_name, task_cpus=getattr(args, 'task_cpus', None),
+                         chunk=getattr(args, 'chunk', None), on_trials=on_trials)
+
+
+def cluster_cpus(ray) -> int:
+    """CPUs of the alive nodes (at least 1)."""
+    return max(1, int(ray.cluster_resources().get('CPU', 0)))
+
+
+def node_count(ray) -> int:
+    return sum(1 for n in ray.nodes() if n.get('Alive'))
