@@ -96,11 +96,26 @@ def variant_scenario(name: str, base: ScenarioConfig | None = None) -> ScenarioC
 
 
 def run_variant(name, controller, trials, seed=1, engine='fast', base=None) -> VariantResult:
+    """`engine`: a name for make_engine, or an engine object."""
     scn = variant_scenario(name, base)
-    res = make_engine(engine).run(scn, controller, trial_seeds(seed, trials))
+    eng = make_engine(engine) if isinstance(engine, str) else engine
+    return variant_result(name, eng.run(scn, controller, trial_seeds(seed, trials)))
+
+
+def run_variants_on_cluster(names, controller, trials, seed, engine, base=None,
+                            progress=None):
+    """Every variant's trials at once on a ClusterEngine; VariantResults in the order given."""
+    seeds = trial_seeds(seed, trials)
+    batches = [(variant_scenario(n, base), controller, seeds, False, 0) for n in names]
+    res = engine.run_many(batches, progress=progress)
+    return [variant_result(n, r) for n, r in zip(names, res)]
+
+
+def variant_result(name, res) -> VariantResult:
     s = res.summary()
-    return VariantResult(name, VARIANTS[name][0], trials, s['success_mean'], s['success_std'],
-                         s['spread_mean'], s['centroid_distance_mean'], s['fitness_mean'])
+    return VariantResult(name, VARIANTS[name][0], s['trials'], s['success_mean'],
+                         s['success_std'], s['spread_mean'], s['centroid_distance_mean'],
+                         s['fitness_mean'])
 
 
 def write_csv(rows: list[VariantResult], path: Path) -> None:

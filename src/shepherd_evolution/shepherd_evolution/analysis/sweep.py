@@ -284,25 +284,53 @@ class Sweep:
                    desc=f'{self.name}: {len(pending)} cells ({cached} cached)',
                    dynamic_ncols=True)
         try:
-            for batch in self._batches(pending):
-                self._run_batch(batch, results, bar)
+            if hasattr(self.engine, 'run_many'):
+                self._run_on_cluster(self._batches(pending), results, bar)
+            else:
+                for batch in self._batches(pending):
+                    self._run_batch(batch, results, bar)
         finally:
             bar.close()
 
+    @staticmethod
+    def _inputs(cells, seeds):
+        """One controller row per trial and the flat seeds of a batch of cells."""
+        ctrl = np.concatenate([np.repeat(np.asarray(c.controller, float)[None], len(s), axis=0)
+                               for c, s in zip(cells, seeds)])
+        return ctrl, np.concatenate(seeds)
+
+    def _run_on_cluster(self, batches, results, bar):
+        """Every batch at once as Ray tasks (ClusterEngine.run_many); each saved on arrival."""
+        jobs = []
+        for batch in batches:
+            seeds = [self.cell_seeds(c) for c in batch]
+            ctrl, flat = self._inputs(batch, seeds)
+            jobs.append((batch[0].scenario, ctrl, flat, batch[0].counts, batch[0].frame_every))
+        t0 = time.perf_counter()
+
+        def done(i, res):
+            seconds = (time.perf_counter() - t0) / bar.n if bar.n else 0.0
+            self._store(batches[i], [self.cell_seeds(c) for c in batches[i]], res, seconds,
+                        results)
+        self.engine.run_many(jobs, on_done=done, progress=lambda n: bar.update(n - bar.n))
+
     def _run_batch(self, batch, results, bar):
         seeds = [self.cell_seeds(c) for c in batch]
-        ctrl = np.concatenate([np.repeat(np.asarray(c.controller, float)[None], len(s), axis=0)
-                               for c, s in zip(batch, seeds)])
+        ctrl, flat = self._inputs(batch, seeds)
         start = bar.n
 
         def progress(done):
             bar.update(start + done - bar.n)
         t0 = time.perf_counter()
-        res = self.engine.run(batch[0].scenario, ctrl, np.concatenate(seeds),
+        res = self.engine.run(batch[0].scenario, ctrl, flat,
                               counts=batch[0].counts, frame_every=batch[0].frame_every,
                               chunk=self.chunk(batch[0].scenario, len(ctrl)),
                               progress=progress)
-        seconds = (time.perf_counter() - t0) / len(ctrl)
+        self._store(batch, seeds, res, (time.perf_counter() - t0) / len(ctrl), results)
+        bar.update(start + len(ctrl) - bar.n)
+
+    def _store(self, batch, seeds, res, seconds, results):
+        """Cut one batch's TrialResults into its cells and save each (seconds per trial)."""
         lo = 0
         for cell, s in zip(batch, seeds):
             sl = slice(lo, lo + len(s))
@@ -319,4 +347,3 @@ class Sweep:
             self.save(cell, out)
             results[cell.key] = out
             self.computed += 1
-        bar.update(start + len(ctrl) - bar.n)

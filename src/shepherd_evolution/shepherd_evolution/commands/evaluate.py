@@ -23,6 +23,8 @@ def add_arguments(parser):
                         help='print one JSON object instead of text')
     parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')
     add_scenario_arguments(parser)
+    from ..distributed.cluster import add_cluster_arguments
+    add_cluster_arguments(parser)
 
 
 def run(args) -> int:
@@ -35,9 +37,11 @@ def run(args) -> int:
         raise ConfigError(f'--trials={args.trials} must be >= 1')
     if args.jobs is not None and args.jobs < 1:
         raise ConfigError(f'--jobs={args.jobs} must be >= 1')
+    from ..distributed.cluster import cluster_engine
     controller = load_controller(args.controller)
     scn = scenario_from_args(args, sensor_states=controller.sensor_states)
-    engine = make_engine(args.engine, args.jobs)
+    cluster = cluster_engine(args, args.engine)
+    engine = cluster or make_engine(args.engine, args.jobs)
     seeds = trial_seeds(args.seed, args.trials)
     t0 = time.perf_counter()
     bar = tqdm(total=args.trials, unit='trial', disable=args.no_progress or args.json,
@@ -54,6 +58,10 @@ def run(args) -> int:
     s.update(controller=controller.name or args.controller, values=list(controller.values),
              engine=args.engine, seed=args.seed, n_shepherds=scn.n_shepherds, n_sheep=scn.n_sheep,
              sensor_states=scn.sensor_states, seconds=time.perf_counter() - t0)
+    if cluster is not None:
+        labels = cluster.node_labels()
+        s['cluster'] = {'address': args.cluster, 'trials_per_node': {
+            labels.get(k, k): v for k, v in cluster.stats.trials.items()}}
     if args.json:
         print(json.dumps(s))
         return 0
@@ -67,4 +75,6 @@ def run(args) -> int:
     print(f'flock spread  {100 * s["spread_mean"]:6.1f} cm RMS; '
           f'centroid {100 * s["centroid_distance_mean"]:.1f} cm from the goal')
     print(f'time          {s["seconds"]:.1f} s ({args.trials / s["seconds"]:.1f} trials/s)')
+    if cluster is not None:
+        print(cluster.summary())
     return 0

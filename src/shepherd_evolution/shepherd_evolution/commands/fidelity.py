@@ -18,6 +18,8 @@ def add_arguments(parser):
     parser.add_argument('--list', action='store_true', help='list the variants and exit')
     parser.add_argument('--csv', type=Path, help='write the table as CSV here')
     parser.add_argument('--engine', choices=('fast', 'pymunk'), default='fast')
+    from ..distributed.cluster import add_cluster_arguments
+    add_cluster_arguments(parser)
 
 
 def run(args) -> int:
@@ -34,12 +36,24 @@ def run(args) -> int:
         raise ConfigError(f'unknown variant {unknown[0]!r}; see shepherd fidelity --list')
     if args.trials < 1:
         raise ConfigError(f'--trials={args.trials} must be >= 1')
+    from ..distributed.cluster import cluster_engine
     controller = load_controller(args.controller)
+    cluster = cluster_engine(args, args.engine)
     print('| variant | what changes | success % (mean +- sd) | spread cm | centroid-goal cm |')
     print('|---|---|---|---|---|')
+    if cluster is not None:       # every variant at once; the table when all are back
+        from tqdm import tqdm
+
+        from ..analysis.fidelity import run_variants_on_cluster
+        with tqdm(total=len(names) * args.trials, unit='trial', file=sys.stderr,
+                  desc=f'fidelity on {cluster.describe()}', dynamic_ncols=True) as bar:
+            results = run_variants_on_cluster(names, controller, args.trials, args.seed,
+                                              cluster, progress=lambda n: bar.update(n - bar.n))
+    else:
+        results = (run_variant(name, controller, args.trials, args.seed, args.engine)
+                   for name in names)
     rows = []
-    for name in names:
-        r = run_variant(name, controller, args.trials, args.seed, args.engine)
+    for r in results:
         rows.append(r)
         print(f'| {r.name} | {r.description} | {100 * r.success_mean:.1f} +- '
               f'{100 * r.success_std:.1f} | {100 * r.spread_mean:.0f} | '
@@ -48,4 +62,6 @@ def run(args) -> int:
             write_csv(rows, args.csv)
     print(f'({args.trials} trials per variant, controller {controller.name or args.controller}, '
           f'seed {args.seed}, m=10, n=20, 1500 s)', file=sys.stderr)
+    if cluster is not None:
+        print(cluster.summary(), file=sys.stderr)
     return 0

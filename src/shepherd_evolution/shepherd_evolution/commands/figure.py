@@ -13,4 +13,7 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    return figure_module(args.figure).run(args)
+    from ..analysis.figures.common import cluster_summary
+    status = figure_module(args.figure).run(args)
+    cluster_summary(args)
+    return status

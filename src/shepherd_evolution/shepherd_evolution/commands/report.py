@@ -54,6 +54,8 @@ def add_arguments(parser):
     parser.add_argument('--engine', choices=('fast', 'pymunk'), default='fast',
                         help='simulation engine (default: fast)')
     parser.add_argument('--no-progress', action='store_true', help='hide the progress bars')
+    from ..distributed.cluster import add_cluster_arguments
+    add_cluster_arguments(parser)
 
 
 def _run_dir_argv(mod, run_dir):
@@ -84,6 +86,9 @@ def plan(args, out, cache) -> list[tuple[str, list[str] | None, str]]:
     shared += ['--quick'] if args.quick else []
     shared += ['--jobs', str(args.jobs)] if args.jobs else []
     shared += ['--no-progress'] if args.no_progress else []
+    for opt in ('cluster', 'task_cpus', 'chunk'):
+        if getattr(args, opt, None) is not None:
+            shared += [f'--{opt.replace("_", "-")}', str(getattr(args, opt))]
     for item in args.set:
         shared += ['--set', item]
     trials = ['--trials', str(args.trials)] if args.trials else []
@@ -129,7 +134,10 @@ def run_figure(name: str, argv: list[str]) -> int:
     except SystemExit:
         raise ConfigError(f'figure {name}: the report built invalid options {argv}') from None
     args.figure = name
-    return mod.run(args) or 0
+    from ..analysis.figures.common import cluster_summary
+    status = mod.run(args) or 0
+    cluster_summary(args)
+    return status
 
 
 def run(args) -> int:
@@ -142,6 +150,10 @@ def run(args) -> int:
     from ..analysis.figures.report_page import write_page
     if args.trials is not None and args.trials < 1:
         raise ConfigError(f'--trials={args.trials} must be >= 1')
+    from ..distributed.cluster import check_options, connect
+    check_options(args)
+    if args.cluster:
+        connect(args.cluster)    # once, before any figure; an unreachable address stops here
     out = Path(args.out) if args.out else figures_dir() / ('report-quick' if args.quick
                                                            else 'report')
     try:

@@ -91,8 +91,6 @@ def connect(address: str, *, num_cpus: int | None = None, temp_dir: str | None =
         # Must be set before ray is imported: every process of the instance binds loopback.
         os.environ.setdefault('RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER', '0')
     import ray
-    if ray.is_initialized():
-        return ray
     if address == 'auto':
         _check_auto(ray)
     m = CLIENT.match(address)
@@ -102,6 +100,8 @@ def connect(address: str, *, num_cpus: int | None = None, temp_dir: str | None =
             raise ClusterError(f'--cluster {address}: cannot reach the Ray Client server ({why}); '
                                'is `ray start --head` running there, with port '
                                f'{m["port"]} open?')
+    if ray.is_initialized():
+        return ray
     kwargs = {'include_dashboard': False, 'log_to_driver': False,
               'configure_logging': True, 'logging_level': 'warning'}
     if address == 'local':

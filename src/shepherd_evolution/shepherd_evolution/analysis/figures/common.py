@@ -16,7 +16,8 @@ EXTENDED = 'extended'      # preset name of the evolved 6-state controller (Figs
 
 def add_common_arguments(parser, *, trials: int, quick_trials: int, controller: str | None,
                          scenario: bool = True):
-    """--quick, --out, --trials, --seed, --jobs, --engine, --no-progress (+ --controller)."""
+    """--quick, --out, --trials, --seed, --jobs, --engine, --no-progress, --cluster, --task-cpus,
+    --chunk (+ --controller)."""
     parser.add_argument('--quick', action='store_true',
                         help=f'small, fast version ({quick_trials} trials per point and coarser '
                              'grids unless given)')
@@ -38,6 +39,8 @@ def add_common_arguments(parser, *, trials: int, quick_trials: int, controller: 
                             help=f'preset name or controller YAML file (default: {controller})')
     if scenario:
         add_scenario_arguments(parser)
+    from ...distributed.cluster import add_cluster_arguments
+    add_cluster_arguments(parser)
     parser.set_defaults(_trials=(trials, quick_trials), _controller=controller)
 
 
@@ -97,12 +100,25 @@ def cache_dir(args) -> Path:
     return data_dir(out_dir(args))
 
 
+def engine(args):
+    """The ClusterEngine of --cluster (connected once per command), or None: in-process."""
+    if getattr(args, 'cluster', None) is None:
+        from ...distributed.cluster import check_options
+        check_options(args)
+        return None
+    if getattr(args, '_cluster_engine', None) is None:
+        from ...distributed.cluster import cluster_engine
+        args._cluster_engine = cluster_engine(args, args.engine)
+    return args._cluster_engine
+
+
 def sweep(args, name: str, n_trials: int):
     """Make a Sweep with the trial seeds of --seed, shared by every cell."""
     from shepherd_sim.seeding import trial_seeds
     from ..sweep import Sweep
     return Sweep(name, cache_dir(args), seeds=trial_seeds(args.seed, n_trials),
-                 engine_name=args.engine, jobs=args.jobs, progress=not args.no_progress)
+                 engine_name=args.engine, jobs=args.jobs, engine=engine(args),
+                 progress=not args.no_progress)
 
 
 def write_csv(path, rows: list[dict], columns: list[str] | None = None) -> None:
@@ -141,5 +157,12 @@ def grid(text: str | None, default, kind=float, name='--grid'):
 
 
 def done(path, started: float, extra: str = '') -> None:
-    """Print where a figure went and how long it took."""
+    """Print where a figure went and how long it took (and, on a cluster, where it ran)."""
     print(f'wrote {path}{" " + extra if extra else ""} ({time.perf_counter() - started:.1f} s)')
+
+
+def cluster_summary(args) -> None:
+    """The final line of a figure run with --cluster: trials per node and wall time."""
+    eng = getattr(args, '_cluster_engine', None)
+    if eng is not None and eng.stats.total:
+        print(eng.summary())

@@ -64,7 +64,7 @@ def record(args, name: str, scn, controller, key: str):
         raise ConfigError(f'--trial={args.trial} must be >= 0')
     seed = trial_seeds(args.seed, args.trial + 1)[args.trial:]
     sw = Sweep(name, common.cache_dir(args), seeds=seed, engine_name=args.engine,
-               jobs=args.jobs, progress=not args.no_progress)
+               jobs=args.jobs, engine=common.engine(args), progress=not args.no_progress)
     cell = Cell(key=f'{key}/trial={args.trial}', scenario=scn,
                 controller=tuple(controller.values), frame_every=frame_every(scn),
                 meta={'trial': args.trial, 'seed': int(seed[0])})
