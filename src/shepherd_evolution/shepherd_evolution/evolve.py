@@ -136,7 +136,6 @@ def evolve_run(cfg: EvolutionConfig, run: int, evaluate: Evaluate, run_dir: Path
 
     `stop` (set by another thread) ends the run before its next generation (Interrupted).
     """
-    import cma
     run_dir.mkdir(parents=True, exist_ok=True)
     ck = load_checkpoint(run_dir) if resume else None
     if ck is not None:

@@ -41,7 +41,7 @@ def add_cluster_arguments(parser) -> None:
 
 
 def parse_address(text: str) -> str:
-    """The address as given, when it is one of ADDRESSES; else a ConfigError."""
+    """Return the address when it is one of ADDRESSES; else raise a ConfigError."""
     address = (text or '').strip()
     if address in ('auto', 'local'):
         return address
@@ -166,7 +166,7 @@ def cluster_engine(args, engine_name: str = 'fast', *, on_trials=None):
 
 
 def cluster_cpus(ray) -> int:
-    """CPUs of the alive nodes (at least 1)."""
+    """Count the CPUs of the alive nodes (at least 1)."""
     return max(1, int(ray.cluster_resources().get('CPU', 0)))
 
 

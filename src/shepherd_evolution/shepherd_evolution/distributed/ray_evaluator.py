@@ -33,7 +33,7 @@ WAIT_SECONDS = 0.5        # how often a waiting driver thread checks for a stop 
 
 
 def run_chunk(engine_name, scn, controller, seeds, counts, frame_every):
-    """The Ray task: one chunk of trials on this worker's CPUs; (node id, TrialResults)."""
+    """Run one chunk of trials on this task's CPUs (the Ray task); (node id, TrialResults)."""
     import ray
     from shepherd_sim.engines import make_engine
     ctx = ray.get_runtime_context()
@@ -90,7 +90,7 @@ class ClusterEngine:
 
     @property
     def jobs(self) -> int:
-        """CPUs of the cluster now (Sweep sizes its batches by it)."""
+        """Count the cluster's CPUs now (Sweep sizes its batches by it)."""
         from .cluster import cluster_cpus
         return cluster_cpus(self._ray)
 
@@ -124,7 +124,7 @@ class ClusterEngine:
 
     def run(self, scn, controller, seeds, *, counts: bool = False, frame_every: int = 0,
             chunk: int | None = None, progress=None) -> TrialResults:
-        """Same arguments as FastEngine.run (`chunk` there sizes kernel calls: ignored)."""
+        """Run trials as FastEngine does; its `chunk` (trials per kernel call) is ignored."""
         return self.run_many([(scn, controller, seeds, counts, frame_every)],
                              progress=progress)[0]
 
@@ -185,7 +185,7 @@ class ClusterEngine:
 
 
 def _per_trial(controller, count: int):
-    """The (count, 2d) per-trial values when `controller` gives one per trial, else None."""
+    """Return the (count, 2d) per-trial values when `controller` has one per trial, else None."""
     arr = np.asarray(getattr(controller, 'values', controller), dtype=float)
     if arr.ndim == 2 and arr.shape[0] == count:
         return arr

@@ -16,8 +16,10 @@ EXTENDED = 'extended'      # preset name of the evolved 6-state controller (Figs
 
 def add_common_arguments(parser, *, trials: int, quick_trials: int, controller: str | None,
                          scenario: bool = True):
-    """--quick, --out, --trials, --seed, --jobs, --engine, --no-progress, --cluster, --task-cpus,
-    --chunk (+ --controller)."""
+    """Add --quick, --out, --trials, --seed, --jobs, --engine, --no-progress (+ --controller).
+
+    Also the cluster options --cluster, --task-cpus and --chunk.
+    """
     parser.add_argument('--quick', action='store_true',
                         help=f'small, fast version ({quick_trials} trials per point and coarser '
                              'grids unless given)')
@@ -101,7 +103,7 @@ def cache_dir(args) -> Path:
 
 
 def engine(args):
-    """The ClusterEngine of --cluster (connected once per command), or None: in-process."""
+    """Return the ClusterEngine of --cluster (connected once per command), or None."""
     if getattr(args, 'cluster', None) is None:
         from ...distributed.cluster import check_options
         check_options(args)
@@ -162,7 +164,7 @@ def done(path, started: float, extra: str = '') -> None:
 
 
 def cluster_summary(args) -> None:
-    """The final line of a figure run with --cluster: trials per node and wall time."""
+    """Print the final line of a figure run with --cluster: trials per node, wall time."""
     eng = getattr(args, '_cluster_engine', None)
     if eng is not None and eng.stats.total:
         print(eng.summary())
