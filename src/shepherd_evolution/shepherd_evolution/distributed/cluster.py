@@ -37,7 +37,8 @@ def add_cluster_arguments(parser) -> None:
     g.add_argument('--task-cpus', type=int, default=None, metavar='C',
                    help='CPUs of one Ray task = its numba threads (default: 1)')
     g.add_argument('--chunk', type=int, default=None, metavar='TRIALS',
-                   help='trials per Ray task (default: about 4 tasks per CPU of the cluster)')
+                   help="trials per Ray task (default: about 16 tasks per CPU of the cluster, "
+                        "2 to 32 trials per CPU)")
 
 
 def parse_address(text: str) -> str:

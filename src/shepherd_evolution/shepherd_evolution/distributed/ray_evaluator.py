@@ -22,10 +22,12 @@ import numpy as np
 
 from shepherd_sim.results import TrialResults
 
-# Default task size: about TASKS_PER_CPU tasks per cluster CPU for one call (balance between
-# nodes and a moving progress bar), at most MAX_TRIALS_PER_CPU trials of REFERENCE_AGENTS
-# agents per CPU (cost ~ N^2), so that a retried task loses seconds, not minutes.
-TASKS_PER_CPU = 4
+# Default task size: about TASKS_PER_CPU tasks per cluster CPU for one call (trials differ in
+# cost, so many small tasks even out the end of a generation), at least MIN_TRIALS_PER_CPU
+# trials (a task costs milliseconds of scheduling) and at most MAX_TRIALS_PER_CPU trials of
+# REFERENCE_AGENTS agents per CPU (cost ~ N^2), so that a retried task loses seconds.
+TASKS_PER_CPU = 16
+MIN_TRIALS_PER_CPU = 2
 MAX_TRIALS_PER_CPU = 32
 REFERENCE_AGENTS = 30
 MAX_RETRIES = 5           # node failures a task survives
@@ -119,7 +121,7 @@ class ClusterEngine:
             return self.chunk
         slots = max(1, self.jobs // self.task_cpus)
         cap = MAX_TRIALS_PER_CPU * self.task_cpus * REFERENCE_AGENTS ** 2 / max(1, agents) ** 2
-        want = math.ceil(trials / (TASKS_PER_CPU * slots))
+        want = max(math.ceil(trials / (TASKS_PER_CPU * slots)), MIN_TRIALS_PER_CPU * self.task_cpus)
         return int(max(1, min(want, max(1, int(cap)))))
 
     def run(self, scn, controller, seeds, *, counts: bool = False, frame_every: int = 0,
