@@ -1,13 +1,15 @@
 """Fig. 2: evolutionary dynamics, from the logs of `shepherd evolve`.
 
 For every generation: the best fitness F(T) of the generation (Eq. 6 averaged over the N
-trials; lower is better) averaged over the runs (solid line), with the minimum and the
-maximum over the runs as the envelope. Reads DIR/run_*/log.jsonl only, no simulation; runs
-that were stopped early count for the generations they finished.
+trials; lower is better) over the runs: the median (solid line), the mean (dashed, with more
+than one run) and the minimum and maximum as the envelope, on a logarithmic fitness axis
+(F spans five or more decades from the first generation to a shepherding controller).
+Reads DIR/run_*/log.jsonl only, no simulation; runs that were stopped early count for the
+generations they finished.
 """
 from __future__ import annotations
 
-DESCRIPTION = 'Fig. 2: best fitness per generation, mean over runs with min-max envelope'
+DESCRIPTION = 'Fig. 2: best fitness per generation, median and mean over runs, min-max envelope'
 
 
 def add_arguments(parser):
@@ -15,7 +17,8 @@ def add_arguments(parser):
     parser.add_argument('--out', default=None, metavar='PNG',
                         help='output picture (.png), or a folder for fig_2.png; the numbers go '
                              'to the same name with .csv (default: figures/out/fig_2.png)')
-    parser.add_argument('--log', action='store_true', help='logarithmic fitness axis')
+    parser.add_argument('--linear', action='store_true',
+                        help='linear fitness axis (default: logarithmic)')
 
 
 def load_logs(run_dir) -> dict:
@@ -86,21 +89,26 @@ def run(args) -> int:
     g = [r['generation'] for r in rows]
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=(4.5, 3))
-    ax.fill_between(g, [r['best_min'] for r in rows], [r['best_max'] for r in rows],
-                    color='tab:blue', alpha=0.25, lw=0, label='min-max over runs')
-    ax.plot(g, [r['best_mean'] for r in rows], color='tab:blue',
-            label=f'best fitness, mean of {len(runs)} run{"s" * (len(runs) != 1)}')
+    many = len(runs) > 1
+    if many:
+        ax.fill_between(g, [r['best_min'] for r in rows], [r['best_max'] for r in rows],
+                        color='tab:blue', alpha=0.25, lw=0, label='min-max over runs')
+        ax.plot(g, [r['best_mean'] for r in rows], color='tab:blue', ls='--', lw=1,
+                label='mean')
+    ax.plot(g, [r['best_median'] for r in rows], color='tab:blue',
+            label=f'best fitness, median of {len(runs)} runs' if many else 'best fitness')
     ax.set_xlabel('generation')
     ax.set_ylabel('fitness F(T) (Eq. 6, lower is better)')
     ax.set_xlim(1, max(g[-1], 2))
     from matplotlib.ticker import MaxNLocator
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    if args.log:
+    if not args.linear:
         ax.set_yscale('log')
     ax.legend(loc='upper right')
     style.save(fig, png)
     last = rows[-1]
-    common.done(png, t0, f'(generation {last["generation"]}: best {last["best_mean"]:.4g} '
-                f'mean of {last["runs"]} runs, range {last["best_min"]:.4g}..'
-                f'{last["best_max"]:.4g}; numbers in {csv.name})')
+    where = (f'median of {last["runs"]} runs, range {last["best_min"]:.4g}..'
+             f'{last["best_max"]:.4g}' if last['runs'] > 1 else '1 run')
+    common.done(png, t0, f'(generation {last["generation"]}: best {last["best_median"]:.4g}, '
+                f'{where}; numbers in {csv.name})')
     return 0
