@@ -121,6 +121,32 @@ def test_concurrent_runs_on_the_cluster_give_the_serial_in_process_experiment(cl
         (tmp_path / 'b' / 'post_evaluation.csv').read_text()
 
 
+def test_figure_evaluate_and_fidelity_commands_give_the_in_process_numbers(cluster, tmp_path,
+                                                                          capsys):
+    tiny = ['--quick', '--trials', '2', '--duration', '20', '--no-progress']
+    for where, opts in (('a', []), ('b', ['--cluster', 'auto', '--chunk', '3'])):
+        assert main(['figure', '6', '--out', str(tmp_path / where), *tiny, *opts]) == 0
+    assert (tmp_path / 'a' / 'fig_6.csv').read_text() == \
+        (tmp_path / 'b' / 'fig_6.csv').read_text()
+    assert 'cluster: 82 trials on 2 nodes' in capsys.readouterr().out
+
+    def evaluate(*opts):
+        argv = ['evaluate', '--trials', '6', '--duration', '20', '--shepherds', '3', '--sheep',
+                '5', '--json', *opts]
+        assert main(argv) == 0
+        return json.loads(capsys.readouterr().out)
+    a, b = evaluate(), evaluate('--cluster', 'auto', '--task-cpus', '1')
+    assert sum(b.pop('cluster')['trials_per_node'].values()) == 6
+    assert {k: v for k, v in a.items() if k != 'seconds'} == \
+        {k: v for k, v in b.items() if k != 'seconds'}
+
+    def fidelity(*opts):
+        argv = ['fidelity', '--variants', 'printed', 'chosen', '--trials', '2', *opts]
+        assert main(argv) == 0
+        return capsys.readouterr().out
+    assert fidelity() == fidelity('--cluster', 'auto')
+
+
 def test_a_killed_driver_resumes_to_the_same_result(cluster, tmp_path):
     ref = tmp_path / 'ref'
     assert main(['evolve', '--out', str(ref), *EVOLVE_ARGS]) == 0

@@ -232,3 +232,24 @@ def test_report_quick_indexes_every_png(tmp_path, monkeypatch, extended):
                          == b for a, b in marks)
     verdicts = re.findall(r'\| . (pass|deviate|not measured) \|', index)
     assert sorted(verdicts) == sorted(b for _, b in marks)    # the same checks on both pages
+
+
+@pytest.mark.parametrize('extra, scale', [((), 'log'), (('--linear',), 'linear')])
+def test_fig2_median_band_of_the_runs_on_a_log_axis(tmp_path, monkeypatch, extra, scale):
+    import json
+
+    from shepherd_evolution.analysis.figures import style
+    best = {'run_00': [9e17, 4e14], 'run_01': [3e18, 2e13], 'run_02': [1e18]}  # 02 stopped
+    for run, values in best.items():
+        (tmp_path / run).mkdir()
+        (tmp_path / run / 'log.jsonl').write_text(''.join(
+            json.dumps({'generation': g, 'best': v}) + '\n' for g, v in enumerate(values, 1)))
+    saved = []
+    monkeypatch.setattr(style, 'save', lambda fig, path: saved.append(fig))
+    assert cli.main(['figure', '2', str(tmp_path), '--out', str(tmp_path / 'f.png'),
+                     *extra]) == 0
+    header, rows = read(tmp_path / 'f.csv')
+    assert header == ['generation', 'runs', 'best_mean', 'best_min', 'best_max', 'best_median']
+    assert [float(x) for x in rows[0][1:]] == pytest.approx([3, 4.9e18 / 3, 9e17, 3e18, 1e18], rel=1e-5)
+    assert [float(x) for x in rows[1][1:]] == pytest.approx([2, 2.1e14, 2e13, 4e14, 2.1e14], rel=1e-5)
+    assert saved[0].axes[0].get_yscale() == scale
