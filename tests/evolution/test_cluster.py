@@ -215,9 +215,18 @@ def test_commands_without_cluster_do_not_import_ray(tmp_path):
     assert out.returncode == 0, out.stderr
 
 
-def test_cluster_options_need_cluster(capsys):
-    assert main(['evaluate', '--trials', '1', '--chunk', '4']) == 2
-    assert '--chunk needs --cluster' in capsys.readouterr().err
+@pytest.mark.parametrize('argv, words', [
+    (['--chunk', '4'], '--chunk needs --cluster'),
+    (['--cluster', 'local', '--jobs', '2'], 'with --cluster use --task-cpus'),
+    (['--cluster', 'local', '--task-cpus', '0'], '--task-cpus=0 must be >= 1'),
+    (['--cluster', 'local', '--runtime-env', '{"pip": '], 'is neither a JSON object'),
+    (['--cluster', 'local', '--runtime-env', '[1]'], 'must be a mapping'),
+    (['--cluster', 'local', '--runtime-env', 'missing.yaml'], 'missing.yaml'),
+])
+def test_cluster_options_are_checked_before_connecting(capsys, argv, words):
+    assert main(['evaluate', '--trials', '1', *argv]) == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count('\n') == 1
 
 
 def test_a_worker_node_removed_mid_generation_is_retried_to_the_same_result(cluster):

@@ -120,7 +120,7 @@ def run(args) -> int:
         from ..distributed.cluster import cluster_engine
         engine = cluster_engine(args, cfg.engine)      # connect before touching --out
         extra['cluster'] = {'address': args.cluster, 'task_cpus': args.task_cpus,
-                            'chunk': args.chunk}
+                            'chunk': args.chunk, 'runtime_env': args.runtime_env}
     cfg = prepare(out, cfg, resume=args.resume, extra=extra)
     done = completed_generations(out, cfg) if args.resume else 0
     if args.cluster:

@@ -86,7 +86,7 @@ def plan(args, out, cache) -> list[tuple[str, list[str] | None, str]]:
     shared += ['--quick'] if args.quick else []
     shared += ['--jobs', str(args.jobs)] if args.jobs else []
     shared += ['--no-progress'] if args.no_progress else []
-    for opt in ('cluster', 'task_cpus', 'chunk'):
+    for opt in ('cluster', 'task_cpus', 'chunk', 'runtime_env'):
         if getattr(args, opt, None) is not None:
             shared += [f'--{opt.replace("_", "-")}', str(getattr(args, opt))]
     for item in args.set:
@@ -150,10 +150,10 @@ def run(args) -> int:
     from ..analysis.figures.report_page import write_page
     if args.trials is not None and args.trials < 1:
         raise ConfigError(f'--trials={args.trials} must be >= 1')
-    from ..distributed.cluster import check_options, connect
+    from ..distributed.cluster import check_options, connect, runtime_env
     check_options(args)
-    if args.cluster:
-        connect(args.cluster)    # once, before any figure; an unreachable address stops here
+    if args.cluster:             # once, before any figure; an unreachable address stops here
+        connect(args.cluster, env=runtime_env(args.runtime_env))
     out = Path(args.out) if args.out else figures_dir() / ('report-quick' if args.quick
                                                            else 'report')
     try:

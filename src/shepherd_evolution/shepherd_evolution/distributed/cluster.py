@@ -36,6 +36,9 @@ def add_cluster_arguments(parser) -> None:
                         'machine); default: in-process')
     g.add_argument('--task-cpus', type=int, default=None, metavar='C',
                    help='CPUs of one Ray task = its numba threads (default: 1)')
+    g.add_argument('--runtime-env', default=None, metavar='JSON|FILE',
+                   help="Ray runtime_env for the tasks (JSON text, or a .json/.yaml file), e.g. "
+                        "'{\"py_modules\": [...], \"pip\": [...]}' to ship the workspace")
     g.add_argument('--chunk', type=int, default=None, metavar='TRIALS',
                    help="trials per Ray task (default: about 16 tasks per CPU of the cluster, "
                         "2 to 32 trials per CPU)")
@@ -56,10 +59,11 @@ def check_options(args) -> None:
     """Reject cluster-only options without --cluster, and in-process options with it."""
     cluster = getattr(args, 'cluster', None)
     if cluster is None:
-        for opt in ('task_cpus', 'chunk'):
+        for opt in ('task_cpus', 'chunk', 'runtime_env'):
             if getattr(args, opt, None) is not None:
                 raise ConfigError(f'--{opt.replace("_", "-")} needs --cluster ADDRESS')
         return
+    runtime_env(getattr(args, 'runtime_env', None))
     parse_address(cluster)
     if getattr(args, 'jobs', None) is not None:
         raise ConfigError('--jobs sets in-process threads; with --cluster use --task-cpus')
@@ -67,6 +71,27 @@ def check_options(args) -> None:
         v = getattr(args, opt, None)
         if v is not None and v < 1:
             raise ConfigError(f'--{opt.replace("_", "-")}={v} must be >= 1')
+
+
+def runtime_env(text: str | None) -> dict | None:
+    """Parse --runtime-env: JSON text or a .json/.yaml file holding one mapping."""
+    if text is None:
+        return None
+    import json
+    from pathlib import Path
+    path = Path(text)
+    if not text.lstrip().startswith('{') and path.suffix.lower() in ('.json', '.yaml', '.yml'):
+        from shepherd_sim.config import load_yaml
+        data = load_yaml(path, '--runtime-env file')      # YAML reads JSON too
+    else:
+        try:
+            data = json.loads(text)
+        except ValueError as exc:
+            raise ConfigError(f'--runtime-env {text!r} is neither a JSON object nor a .json/'
+                              f'.yaml file ({_one_line(exc)})') from None
+    if not isinstance(data, dict):
+        raise ConfigError(f'--runtime-env {text!r} must be a mapping (e.g. {{"pip": [...]}})')
+    return data
 
 
 def _reachable(host: str, port: int) -> str | None:
@@ -82,7 +107,8 @@ def _one_line(exc) -> str:
     return ' '.join(str(exc).split())
 
 
-def connect(address: str, *, num_cpus: int | None = None, temp_dir: str | None = None):
+def connect(address: str, *, num_cpus: int | None = None, temp_dir: str | None = None,
+            env: dict | None = None):
     """Join (or start, for ``local``) the cluster; returns the ray module.
 
     Already connected (a report running several figures, a test fixture): reuse it.
@@ -111,6 +137,8 @@ def connect(address: str, *, num_cpus: int | None = None, temp_dir: str | None =
             kwargs['_temp_dir'] = temp_dir
     else:
         kwargs = {'address': address, 'log_to_driver': False, 'logging_level': 'warning'}
+    if env:
+        kwargs['runtime_env'] = env
     try:
         ray.init(**kwargs)
     except (ConnectionError, RuntimeError, ValueError, TimeoutError, OSError) as exc:
@@ -160,7 +188,7 @@ def cluster_engine(args, engine_name: str = 'fast', *, on_trials=None):
     check_options(args)
     if getattr(args, 'cluster', None) is None:
         return None
-    connect(args.cluster)
+    connect(args.cluster, env=runtime_env(getattr(args, 'runtime_env', None)))
     from .ray_evaluator import ClusterEngine
     return ClusterEngine(engine_name, task_cpus=getattr(args, 'task_cpus', None),
                          chunk=getattr(args, 'chunk', None), on_trials=on_trials)
