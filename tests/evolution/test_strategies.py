@@ -29,5 +29,6 @@ def test_the_study_reads_finals_and_post_evaluation(tmp_path, capsys):
     out = capsys.readouterr().out
     assert '2 of 3 runs reach >= 90 % success' in out
     rows = (tmp_path / 'strategies.csv').read_text().splitlines()
-    assert rows[1].split(',')[3:6] == ['table1', '0', f'{strategies.distance(table1, finals[1]):.6g}']
+    mirrored = f'{strategies.distance(table1, finals[1]):.6g}'
+    assert rows[1].split(',')[3:6] == ['table1', '0', mirrored]
     assert rows[2].split(',')[3] == 'mirror' and rows[3].split(',')[3] == 'other'

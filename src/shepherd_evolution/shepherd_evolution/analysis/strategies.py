@@ -1,4 +1,4 @@
-"""Which strategy did an evolution find: Table 1's, its mirror image, or another one?
+"""Which strategy an evolution found: Table 1's, its mirror image, or another one.
 
 The world is mirror-symmetric, so Table 1's strategy has a twin with the other handedness:
 swap v_l and v_r in every reading. The two readings that decide the strategy (Fig. 6: the
@@ -32,7 +32,7 @@ COLUMNS = ['run', 'success_mean', 'fitness_mean', 'strategy', 'distance_table1',
 
 
 def mirror(values) -> np.ndarray:
-    """The same controller with left and right exchanged in every reading."""
+    """Return the same controller with left and right exchanged in every reading."""
     v = np.asarray(values, float).reshape(-1, 2)
     return v[:, ::-1].reshape(-1)
 

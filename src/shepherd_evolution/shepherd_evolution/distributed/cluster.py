@@ -37,11 +37,11 @@ def add_cluster_arguments(parser) -> None:
     g.add_argument('--task-cpus', type=int, default=None, metavar='C',
                    help='CPUs of one Ray task = its numba threads (default: 1)')
     g.add_argument('--runtime-env', default=None, metavar='JSON|FILE',
-                   help="Ray runtime_env for the tasks (JSON text, or a .json/.yaml file), e.g. "
-                        "'{\"py_modules\": [...], \"pip\": [...]}' to ship the workspace")
+                   help='Ray runtime_env of the tasks: JSON text or a .json/.yaml file, e.g. '
+                        'py_modules and pip to ship the workspace (docs/CLUSTER.md)')
     g.add_argument('--chunk', type=int, default=None, metavar='TRIALS',
-                   help="trials per Ray task (default: about 16 tasks per CPU of the cluster, "
-                        "2 to 32 trials per CPU)")
+                   help='trials per Ray task (default: about 16 tasks per CPU of the cluster, '
+                        '2 to 32 trials per CPU)')
 
 
 def parse_address(text: str) -> str:

@@ -121,7 +121,8 @@ class ClusterEngine:
             return self.chunk
         slots = max(1, self.jobs // self.task_cpus)
         cap = MAX_TRIALS_PER_CPU * self.task_cpus * REFERENCE_AGENTS ** 2 / max(1, agents) ** 2
-        want = max(math.ceil(trials / (TASKS_PER_CPU * slots)), MIN_TRIALS_PER_CPU * self.task_cpus)
+        want = max(math.ceil(trials / (TASKS_PER_CPU * slots)),
+                   MIN_TRIALS_PER_CPU * self.task_cpus)
         return int(max(1, min(want, max(1, int(cap)))))
 
     def run(self, scn, controller, seeds, *, counts: bool = False, frame_every: int = 0,
