@@ -129,7 +129,8 @@ def main(argv=None) -> int:
             from ray.cluster_utils import Cluster
             node = {'node_ip_address': '127.0.0.1', 'temp_dir': temp, 'include_dashboard': False}
             half = max(1, cores // 2)
-            cluster = Cluster(initialize_head=True, head_node_args={**node, 'num_cpus': half})
+            cluster = Cluster(initialize_head=True, head_node_args={
+                **node, 'num_cpus': half, '_system_config': {'worker_niceness': 0}})
             cluster.add_node(num_cpus=max(1, cores - half), **node)
             cluster.wait_for_nodes()
             ray.init(address=cluster.address, log_to_driver=False, logging_level='warning')

@@ -132,7 +132,10 @@ def connect(address: str, *, num_cpus: int | None = None, temp_dir: str | None =
     kwargs = {'include_dashboard': False, 'log_to_driver': False,
               'configure_logging': True, 'logging_level': 'warning'}
     if address == 'local':
-        kwargs.update(address='local', num_cpus=num_cpus, _node_ip_address=LOOPBACK)
+        # Ray lowers its workers' priority (nice 15) for the sake of its own daemons; here the
+        # tasks are the command's work, as the in-process engine's threads would be.
+        kwargs.update(address='local', num_cpus=num_cpus, _node_ip_address=LOOPBACK,
+                      _system_config={'worker_niceness': 0})
         if temp_dir:
             kwargs['_temp_dir'] = temp_dir
     else:
