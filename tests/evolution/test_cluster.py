@@ -5,7 +5,6 @@ One simulated cluster for the module (ray.cluster_utils.Cluster: a head without 
 """
 import json
 import os
-from pathlib import Path
 import shutil
 import signal
 import socket
@@ -24,13 +23,15 @@ from shepherd_controller.presets import load_controller  # noqa: E402
 from shepherd_evolution.analysis.sweep import Cell, Sweep  # noqa: E402
 from shepherd_evolution.cli import main  # noqa: E402
 from shepherd_evolution.config import EvolutionConfig  # noqa: E402
-from shepherd_evolution.distributed.cluster import ClusterError, connect  # noqa: E402
+from shepherd_evolution.distributed.cluster import connect  # noqa: E402
 from shepherd_evolution.distributed.ray_evaluator import ClusterEngine  # noqa: E402
 from shepherd_evolution.evaluation import EngineEvaluator  # noqa: E402
 from shepherd_evolution.experiment import prepare, run_experiment  # noqa: E402
 from shepherd_sim.config import ScenarioConfig  # noqa: E402
 from shepherd_sim.engines import make_engine  # noqa: E402
 from shepherd_sim.seeding import trial_seeds  # noqa: E402
+
+from .test_evolve import logs  # noqa: E402
 
 SCENARIO = ScenarioConfig(n_shepherds=3, n_sheep=5, duration=20.0)
 CFG = EvolutionConfig(popsize=6, generations=3, trials=4, runs=3, post_trials=5, seed=11,
@@ -68,14 +69,6 @@ def same(a, b):
     assert np.array_equal(a.in_goal, b.in_goal)
     assert np.array_equal(a.final_pos, b.final_pos)
     assert np.array_equal(a.final_theta, b.final_theta)
-
-
-def logs(out):
-    rows = {}
-    for p in sorted(Path(out).glob('run_*/log.jsonl')):
-        rows[p.parent.name] = [{k: v for k, v in json.loads(line).items() if k != 'seconds'}
-                               for line in p.read_text().splitlines()]
-    return rows
 
 
 def test_trials_equal_the_in_process_run_for_any_chunk_size(cluster):
