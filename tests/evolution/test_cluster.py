@@ -114,8 +114,8 @@ def test_concurrent_runs_on_the_cluster_give_the_serial_in_process_experiment(cl
         (tmp_path / 'b' / 'post_evaluation.csv').read_text()
 
 
-def test_figure_evaluate_and_fidelity_commands_give_the_in_process_numbers(cluster, tmp_path,
-                                                                          capsys):
+def test_figure_evaluate_and_fidelity_commands_give_in_process_numbers(cluster, tmp_path,
+                                                                       capsys):
     tiny = ['--quick', '--trials', '2', '--duration', '20', '--no-progress']
     for where, opts in (('a', []), ('b', ['--cluster', 'auto', '--chunk', '3'])):
         assert main(['figure', '6', '--out', str(tmp_path / where), *tiny, *opts]) == 0
