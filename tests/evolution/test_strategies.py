@@ -13,6 +13,7 @@ def test_table1_its_mirror_and_the_shipped_evolved_controller():
     # docs/FIDELITY.md: the default-model evolution found the mirror image
     assert strategies.strategy(load_controller('evolved').values) == strategies.MIRROR
     assert strategies.strategy([0.9, 0.5, 0.9, 0.1, 0, 0, 1, 1]) == strategies.OTHER
+    assert strategies.strategy([-0.5, -0.7, 0.0, 1.0, 0, 0, 1, 1]) == strategies.OTHER  # backing
 
 
 def test_the_study_reads_finals_and_post_evaluation(tmp_path, capsys):

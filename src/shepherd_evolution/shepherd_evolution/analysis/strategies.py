@@ -4,10 +4,10 @@ The world is mirror-symmetric, so Table 1's strategy has a twin with the other h
 swap v_l and v_r in every reading. The two readings that decide the strategy (Fig. 6: the
 I = 0 and I = 1 parameters are the critical ones) are compared by the sign of their turn:
 
-* Table 1: nothing seen (I = 0) -> forward arc to the right (v_l > v_r); sheep seen (I = 1)
-  -> sharp turn to the left (v_l < v_r). The shepherds orbit the flock clockwise.
-* mirror: the same with left and right exchanged (counter-clockwise orbit).
-* other: any other combination.
+* Table 1: nothing seen (I = 0) -> forward arc to the right (v_l > v_r > 0); sheep seen
+  (I = 1) -> turn to the left (v_l < v_r). The shepherds orbit the flock clockwise.
+* mirror: the same with left and right exchanged (v_r > v_l > 0, then v_l > v_r).
+* other: any other combination (e.g. backing or spinning when nothing is seen).
 
     python -m shepherd_evolution.analysis.strategies RUN_DIR [--out FILE.csv]
 
@@ -41,6 +41,8 @@ def strategy(values) -> str:
     """Table 1's strategy, its mirror image, or other (by the turns of readings 0 and 1)."""
     v = np.asarray(values, float).reshape(-1, 2)
     arc, turn = np.sign(v[0, 0] - v[0, 1]), np.sign(v[1, 0] - v[1, 1])
+    if min(v[0]) <= 0:                   # no forward arc when nothing is seen
+        return OTHER
     if arc > 0 and turn < 0:
         return TABLE1
     if arc < 0 and turn > 0:

@@ -1,0 +1,55 @@
+popsize: 10
+sigma0: 0.72
+generations: 10
+trials: 4
+runs: 30
+post_trials: 100
+seed: 2023
+shared_starts: true
+engine: fast
+scenario:
+  n_shepherds: 10
+  n_sheep: 20
+  sensor_states: 4
+  duration: 1500.0
+  start_radius: 2.0
+  start_distance: 4.0
+  start_bearing: 0.0
+  goal_x: 0.0
+  goal_y: 0.0
+  goal_radius: 0.222
+  goal_region_radius: 1.0
+  sensor_noise: 0.0
+  sensor_noise_on: all
+  goal_motion: static
+  goal_speed: 0.0
+  goal_heading: 0.0
+  goal_path_radius: 1.0
+  world:
+    dt: 0.01
+    control_period: 0.1
+    robot_radius: 0.037
+    axle: 0.052
+    shepherd_max_speed: 0.128
+    sheep_max_speed: 0.064
+    wheel_noise: 0.05
+    wheel_noise_model: per_control
+    integrator: midpoint
+    collisions: enki
+    collision_iterations: 1
+    goal_solid: false
+    sensor_half_angle: 0.1
+    sensor_origin: front
+    sensor_depth: centre
+    sheep_turn_sign: -1.0
+    sheep_force_unit: 0.01
+    sheep_k1: 2.0
+    sheep_k2: 1.3
+    sheep_u: 0.02
+    c_shepherd: 450.0
+    c_sheep: 100.0
+    sheep_shepherd_range: 0.5
+    sheep_sheep_range: 0.1
+    sheep_fear_overrides: true
+    sheep_occlusion: false
+    sheep_min_speed: '-.inf'
