@@ -104,7 +104,11 @@ def run(args) -> int:
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     if not args.linear:
         ax.set_yscale('log')
-    ax.legend(loc='upper right')
+    if many:      # above the axes: the band of 30 runs fills the plot
+        ax.legend(loc='lower center', bbox_to_anchor=(0.5, 1.0), ncol=3, frameon=False,
+                  fontsize='small')
+    else:
+        ax.legend(loc='upper right')
     style.save(fig, png)
     last = rows[-1]
     where = (f'median of {last["runs"]} runs, range {last["best_min"]:.4g}..'
