@@ -21,6 +21,7 @@ import math
 from numba import njit
 import numpy as np
 
+from . import kernels
 from .config import param, validate_fields
 from .errors import ConfigError
 
@@ -78,39 +79,6 @@ def parse_color(text: str, name: str = 'colour') -> tuple[int, int, int]:
     raise ConfigError(f'{name}={text!r} must be a colour #rrggbb (hex digits)')
 
 
-@njit(cache=True, inline='always')
-def _seen(ox, oy, c, s, px, py, rho, half, tan_half, surface):
-    """Depth at which disc (px, py, rho) is seen in the cone (c, s) +- half; inf if not.
-
-    The line-of-sight sensor's test (kernels.py), with the cone as an argument.
-    """
-    wx = px - ox
-    wy = py - oy
-    along = wx * c + wy * s
-    perp = abs(wx * s - wy * c)
-    d2 = wx * wx + wy * wy
-    if d2 <= rho * rho:
-        return 0.0
-    if half == 0.0:
-        if along <= 0.0 or perp > rho:
-            return math.inf
-    else:
-        t = tan_half
-        if along <= 0.0 and t <= 1.0:
-            return math.inf
-        dist = math.sqrt(d2)
-        if dist > rho * t:
-            if along <= 0.0 or perp * (dist - rho * t) > along * (rho + t * dist):
-                return math.inf
-        elif math.atan2(perp, along) > math.atan(rho / dist) + half:
-            return math.inf
-    if surface == 1:
-        if perp < rho and along > 0.0:
-            return along - math.sqrt(rho * rho - perp * perp)
-        return math.sqrt(d2) - rho
-    return math.sqrt(d2)
-
-
 @njit(cache=True)
 def _render(pos, cs, m, r, gx, gy, rg, offset, cos_a, sin_a, half, tan_half, surface,
             goal_wins_ties, kinds):
@@ -129,11 +97,12 @@ def _render(pos, cs, m, r, gx, gy, rg, offset, cos_a, sin_a, half, tan_half, sur
             for j in range(N):
                 if j == i:
                     continue
-                d = _seen(ox, oy, c, s, pos[j, 0], pos[j, 1], r, half, tan_half, surface)
+                d = kernels.sight_in_cone(ox, oy, c, s, pos[j, 0], pos[j, 1], r, half, tan_half,
+                                          surface)
                 if d < best:
                     best = d
                     kind = SHEPHERD if j < m else SHEEP
-            dg = _seen(ox, oy, c, s, gx, gy, rg, half, tan_half, surface)
+            dg = kernels.sight_in_cone(ox, oy, c, s, gx, gy, rg, half, tan_half, surface)
             kinds[i, 0, p] = GOAL if dg < math.inf else BACKGROUND
             if dg < best or (goal_wins_ties and dg < math.inf and dg == best):
                 kind = GOAL

@@ -176,10 +176,18 @@ def goal_at(t, P):
 
 @njit(cache=True, inline='always')
 def _sight(ox, oy, c, s, px, py, rho, P):
-    """Depth at which a disc (px, py, rho) is seen from origin o along (c, s); inf if not.
+    """Depth at which a disc (px, py, rho) is seen from origin o along (c, s); inf if not."""
+    return sight_in_cone(ox, oy, c, s, px, py, rho, P.half_angle, P.tan_half_angle,
+                         P.depth_surface)
 
-    A ray (half_angle 0) hits the disc; a cone sees it when the disc's angular span
-    +-atan(rho / dist) (Enki's CircularCam) overlaps +-half_angle around the heading.
+
+@njit(cache=True, inline='always')
+def sight_in_cone(ox, oy, c, s, px, py, rho, half, tan_half, surface):
+    """Depth at which disc (px, py, rho) is seen in the cone (c, s) +- half; inf if not.
+
+    A ray (half 0) hits the disc; a cone sees it when the disc's angular span
+    +-atan(rho / dist) (Enki's CircularCam) overlaps +-half around the heading
+    (tan_half = tan(half); surface 1: depth to the disc's surface, else to its centre).
     """
     wx = px - ox
     wy = py - oy
@@ -188,11 +196,11 @@ def _sight(ox, oy, c, s, px, py, rho, P):
     d2 = wx * wx + wy * wy
     if d2 <= rho * rho:
         return 0.0
-    if P.half_angle == 0.0:
+    if half == 0.0:
         if along <= 0.0 or perp > rho:
             return math.inf
     else:
-        t = P.tan_half_angle
+        t = tan_half
         if along <= 0.0 and t <= 1.0:
             return math.inf          # dist > rho >= rho t: the span ends short of 90 degrees
         dist = math.sqrt(d2)
@@ -200,9 +208,9 @@ def _sight(ox, oy, c, s, px, py, rho, P):
             # atan(rho / dist) + half_angle < pi / 2: compare tangents, no trigonometry
             if along <= 0.0 or perp * (dist - rho * t) > along * (rho + t * dist):
                 return math.inf
-        elif math.atan2(perp, along) > math.atan(rho / dist) + P.half_angle:
+        elif math.atan2(perp, along) > math.atan(rho / dist) + half:
             return math.inf
-    if P.depth_surface == 1:
+    if surface == 1:
         if perp < rho and along > 0.0:
             return along - math.sqrt(rho * rho - perp * perp)
         return math.sqrt(d2) - rho
