@@ -77,6 +77,12 @@ class WorldConfig:
     sheep_occlusion: bool = param(False, '', 'sheep perceive only agents not hidden behind others')
     sheep_min_speed: float = param(-math.inf, 'm/s', 'lower clip of the sheep forward speed '
                                    '(0 = never reverse)')
+    enki_sensing: str = param('camera', '', "engine enki: the reading from Enki's camera or from "
+                              'our line-of-sight code on its poses',
+                              choices=('camera', 'geometry'))
+    enki_wheel_noise: str = param('enki', '', "engine enki: Enki's own wheel noise (every "
+                                  'physics step) or ours (wheel_noise_model)',
+                                  choices=('enki', 'model'))
 
     def __post_init__(self):
         validate_fields(self)

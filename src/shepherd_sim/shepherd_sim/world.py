@@ -31,11 +31,13 @@ class TrialOutcome:
 
 
 class World:
-    """A single trial; `engine` is 'fast' (numba kinematics) or 'pymunk' (Chipmunk)."""
+    """A single trial; `engine` is 'fast' (numba kinematics), 'pymunk' (Chipmunk) or 'enki'."""
 
     def __init__(self, scn, seed: int, engine: str = 'fast'):
-        if engine not in ('fast', 'pymunk'):
-            raise ConfigError(f'engine={engine!r} is not allowed; choose one of: fast, pymunk')
+        from .engines import ENGINES
+        if engine not in ENGINES:
+            raise ConfigError(f'engine={engine!r} is not allowed; choose one of: '
+                              f'{", ".join(ENGINES)}')
         self.scenario = scn
         self.seed = int(seed)
         self.engine = engine
@@ -56,6 +58,10 @@ class World:
         if engine == 'pymunk':
             from .engines.pymunk_engine import PymunkPhysics
             self._physics = PymunkPhysics(self.P, self.pos, self.theta)
+        elif engine == 'enki':
+            from .engines.enki_engine import EnkiPhysics
+            self._physics = EnkiPhysics(scn, self.P, self.pos, self.theta, self.key)
+        self._sense = getattr(self._physics, 'sense', None)
 
     @property
     def n_shepherds(self) -> int:
@@ -88,8 +94,11 @@ class World:
     def readings(self) -> np.ndarray:
         """Return the readings I of all shepherds (noise included; cached per tick)."""
         if self._readings_tick != self.tick:
-            kernels.sense_all(self.pos, self._scratch.cs, self.tick, self.key, self.P,
-                              self._readings)
+            if self._sense is not None:
+                self._sense(self.pos, self._scratch.cs, self.tick, self.key, self._readings)
+            else:
+                kernels.sense_all(self.pos, self._scratch.cs, self.tick, self.key, self.P,
+                                  self._readings)
             self._readings_tick = self.tick
         return self._readings.copy()
 

@@ -1,21 +1,23 @@
 """Simulation engines behind one interface: `make_engine(name)`.
 
 `fast` runs whole batches of trials in a numba kernel, one world per thread; `pymunk` is the
-rigid-body reference built on Chipmunk. Both share the control layer of kernels.py, so they
-differ only in contact physics.
+rigid-body reference built on Chipmunk; `enki` is the paper's simulator (enki_engine.py). All
+share our controllers and sheep (kernels.py); pymunk differs from fast only in contact physics,
+Enki also in its bodies, wheels, wheel noise and camera.
 """
 from __future__ import annotations
 
 from ..errors import ConfigError
 
-ENGINES = ('fast', 'pymunk')
+ENGINES = ('fast', 'pymunk', 'enki')
 
 
 def engine_version(name: str) -> str:
     """Identify the code that produces an engine's digits; part of every cache fingerprint.
 
     `kernels.ENGINE_VERSION` (shared control layer and the fast engine's contacts), plus
-    pymunk's version for the Chipmunk engine.
+    pymunk's version for the Chipmunk engine, Enki's package and library and our binding of it
+    for Enki.
     """
     from .. import kernels
     if name == 'fast':
@@ -23,6 +25,10 @@ def engine_version(name: str) -> str:
     if name == 'pymunk':
         import pymunk
         return f'pymunk-{kernels.ENGINE_VERSION}-{pymunk.version}'
+    if name == 'enki':
+        from . import enki_library
+        return (f'enki-{kernels.ENGINE_VERSION}-{enki_library.enki_version()}'
+                f'-{enki_library.binding_version()}')
     raise ConfigError(f'engine={name!r} is not allowed; choose one of: {", ".join(ENGINES)}')
 
 
@@ -33,4 +39,9 @@ def make_engine(name: str = 'fast', jobs: int | None = None):
     if name == 'pymunk':
         from .pymunk_engine import PymunkEngine
         return PymunkEngine(jobs)
+    if name == 'enki':
+        from . import enki_library
+        from .enki_engine import EnkiEngine
+        enki_library.library()      # Enki missing: one line now, not in every worker
+        return EnkiEngine(jobs)
     raise ConfigError(f'engine={name!r} is not allowed; choose one of: {", ".join(ENGINES)}')
