@@ -27,8 +27,9 @@ def engine_version(name: str) -> str:
         return f'pymunk-{kernels.ENGINE_VERSION}-{pymunk.version}'
     if name == 'enki':
         from . import enki_library
-        return (f'enki-{kernels.ENGINE_VERSION}-{enki_library.enki_version()}'
-                f'-{enki_library.binding_version()}')
+        from .enki_engine import ENKI_ENGINE_VERSION
+        return (f'enki-{kernels.ENGINE_VERSION}.{ENKI_ENGINE_VERSION}-'
+                f'{enki_library.enki_version()}-{enki_library.binding_version()}')
     raise ConfigError(f'engine={name!r} is not allowed; choose one of: {", ".join(ENGINES)}')
 
 

@@ -29,6 +29,9 @@ from ..errors import ConfigError
 from . import enki_library
 from .world_engine import WorldEngine
 
+# Version of this engine's digits beyond Enki and the binding (their hashes are in
+# engine_version): bump it with every change here that alters a trial's result.
+ENKI_ENGINE_VERSION = 1
 CM = 100.0                   # Enki's lengths are cm
 EPUCK_HEIGHT = 4.7           # cm, enki/robots/e-puck/EPuck.cpp: setCylindric(3.7, 4.7, 152)
 EPUCK_MASS = 152.0           # g, same line

@@ -52,6 +52,21 @@ class WorldEngine:
 
     def __init__(self, jobs: int | None = None):
         self.jobs = jobs or os.cpu_count() or 1
+        self._pool = None
+
+    def _workers(self) -> ProcessPoolExecutor:
+        """The engine's worker processes, started once and kept for its later runs."""
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(self.jobs, mp_context=mp.get_context('spawn'))
+        return self._pool
+
+    def close(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+
+    def __del__(self):
+        self.close()
 
     def run(self, scn, controller, seeds, *, counts: bool = False, frame_every: int = 0,
             chunk: int | None = None, progress=None) -> TrialResults:
@@ -73,12 +88,11 @@ class WorldEngine:
                 if progress is not None:
                     progress(len(outs))
         else:
-            with ProcessPoolExecutor(self.jobs, mp_context=mp.get_context('spawn')) as pool:
-                outs = []
-                for o in pool.map(_run_trial, tasks):
-                    outs.append(o)
-                    if progress is not None:
-                        progress(len(outs))
+            outs = []
+            for o in self._workers().map(_run_trial, tasks):
+                outs.append(o)
+                if progress is not None:
+                    progress(len(outs))
         fit, ing, pos, th, goal, cnt, frames = zip(*outs)
         return TrialResults(
             seeds=seeds, fitness=np.array(fit), in_goal=np.array(ing, dtype=np.int64),
