@@ -1,4 +1,5 @@
-# rosdep rules for the Python packages that have no key in ros/rosdistro (8468e88).
+# rosdep rules for the packages that have no key in ros/rosdistro (8468e88): Python packages,
+# and Enki, the paper's simulator, which Debian and Ubuntu package (engine enki).
 # Pip keys named and laid out as rosdistro/rosdep/python.yaml names them, ready to be
 # offered upstream. Use: rosdep/sources.list.d/50-shepherd.list (see README,
 # "Full ROS 2 install"). Versions: requirements.txt.
@@ -80,3 +81,6 @@ python3-ray-pip:
   ubuntu:
     pip:
       packages: ["ray[client]"]
+enki:
+  debian: [libenki-dev, python3-enki2]
+  ubuntu: [libenki-dev, python3-enki2]

@@ -22,6 +22,8 @@
   <exec_depend>python3-numba</exec_depend>
   <!-- rosdep/shepherd.yaml: no key in ros/rosdistro yet -->
   <exec_depend>python3-pymunk-pip</exec_depend>
+  <!-- engine enki: Enki's library and headers (shepherd's binding is built on first use) -->
+  <exec_depend>enki</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -86,6 +86,15 @@ def test_trials_equal_the_in_process_run_for_any_chunk_size(cluster):
     assert engine.stats.total == 2 * len(seeds)
 
 
+def test_enki_trials_on_the_cluster_equal_the_in_process_run(cluster):
+    pytest.importorskip('shepherd_sim.engines.enki_library').library()
+    seeds = trial_seeds(6, 5)
+    ref = make_engine('enki', 1).run(SCENARIO, load_controller('table1'), seeds)
+    engine = ClusterEngine('enki', chunk=2)
+    same(engine.run(SCENARIO, load_controller('table1'), seeds), ref)
+    assert engine.stats.total == len(seeds)
+
+
 def test_chunks_grow_where_the_one_driver_would_limit_the_cluster():
     # the paper's generation round: 30 runs x 20 x 50 trials of 30 robots, 0.167 s each,
     # 8 ms of driver CPU a task (bench_cluster --simulate 8x4 on 2 cores)

@@ -38,9 +38,9 @@ class Graph:
     seed: int
 
 
-def reference(scenario: ScenarioConfig, seed: int, controller=paper.TABLE1):
+def reference(scenario: ScenarioConfig, seed: int, controller=paper.TABLE1, engine='fast'):
     """Run the in-process trial: (world at the end, outcome, {tick: (pos, theta)})."""
-    world = World(scenario, seed)
+    world = World(scenario, seed, engine)
     table = as_table(controller, scenario.sensor_states)
     states = {0: (world.pos.copy(), world.theta.copy())}
     while not world.done:

@@ -35,3 +35,20 @@ def test_graph_trial_is_bit_identical_to_in_process(make_graph, ref, ros_env, pr
     # the latched TrialResult says the same
     g.client.spin_until(lambda: g.client.results, 10.0, 'trial_result')
     assert g.client.results[-1].fitness == outcome.fitness
+
+
+def test_an_enki_graph_trial_is_bit_identical_to_in_process(make_graph, ref):
+    """sim_node with engine enki (Enki's bodies and camera) gives the in-process Enki trial."""
+    pytest.importorskip('shepherd_sim.engines.enki_library').library()
+    g = make_graph(shepherds=3, sheep=5, duration=10.0, seed=5, processes='container',
+                   sim_params={'engine': 'enki'}, keep=lambda tick: True, tag='enki')
+    world, outcome, states = ref.trial(g.scenario, g.seed, engine='enki')
+    reply = g.client.reset(g.seed)
+    assert reply.success, reply.message
+    result = g.client.simulate(0)
+    assert result.success, result.message
+    assert result.trial.fitness == outcome.fitness
+    assert result.trial.sheep_in_goal == outcome.in_goal
+    g.client.wait_state(g.scenario.ticks)
+    for tick, msg in g.client.states.items():
+        ref.state_equal(msg, *states[tick])

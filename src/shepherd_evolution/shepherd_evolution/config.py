@@ -9,6 +9,7 @@ from typing import Any, Mapping
 from shepherd_sim import paper
 from shepherd_sim.config import (coerce_fields, load_yaml, param, plain, ScenarioConfig,
                                  validate_fields)
+from shepherd_sim.engines import ENGINES
 from shepherd_sim.errors import ConfigError
 
 
@@ -27,7 +28,7 @@ class EvolutionConfig:
     seed: int = param(1, '', 'base seed of the whole experiment', lo=0, hi=2 ** 63 - 1)
     shared_starts: bool = param(True, '', 'all candidates of a generation share the same N '
                                 'start configurations')
-    engine: str = param('fast', '', 'simulation engine', choices=('fast', 'pymunk'))
+    engine: str = param('fast', '', 'simulation engine', choices=ENGINES)
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
 
     def __post_init__(self):

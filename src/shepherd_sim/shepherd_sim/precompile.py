@@ -15,20 +15,35 @@ import time
 import numpy as np
 
 
-def precompile() -> None:
-    """Run one tick of the paper's scenario on engine `fast`: every kernel a World calls."""
+def precompile() -> list[str]:
+    """Run one tick of the paper's scenario on every engine that a World steps here.
+
+    Enki's too where Enki is installed (building shepherd's binding of it); return the
+    engines compiled.
+    """
     from .config import ScenarioConfig
+    from .engines import enki_library
+    from .errors import ConfigError
     from .world import World
-    world = World(ScenarioConfig(), 0, 'fast')
-    world.readings()
-    world.step(np.zeros((world.n_shepherds, 2)))
-    world.outcome()
+    engines = ['fast']
+    try:
+        enki_library.library()
+        engines.append('enki')
+    except ConfigError:
+        pass
+    for engine in engines:
+        world = World(ScenarioConfig(), 0, engine)
+        world.readings()
+        world.step(np.zeros((world.n_shepherds, 2)))
+        world.outcome()
+    return engines
 
 
 def main() -> int:
     start = time.perf_counter()
-    precompile()
-    print(f'numba kernels compiled in {time.perf_counter() - start:.1f} s')
+    engines = precompile()
+    print(f'numba kernels compiled in {time.perf_counter() - start:.1f} s '
+          f'(engines {", ".join(engines)})')
     return 0
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from .camera import CameraConfig
 from .config import (coerce_fields, fields_of, param, ScenarioConfig, validate_fields,
                      WorldConfig)
+from .engines import ENGINES
 from .errors import ConfigError
 
 WORLD_PREFIX = 'world.'
@@ -26,7 +27,7 @@ class SimNodeConfig:
     """Settings of the sim node itself (not of the simulated scenario)."""
 
     engine: str = param('fast', '', 'physics engine of the world (read at reset)',
-                        choices=('fast', 'pymunk'))
+                        choices=ENGINES)
     mode: str = param('lockstep', '', 'lockstep: tick k advances when all m commands for tick k '
                       'arrived (or the missing robots are lost); realtime: a wall timer steps '
                       'with the latest commands (read at reset)', choices=('lockstep', 'realtime'))

@@ -6,6 +6,7 @@ import math
 import sys
 import time
 
+from shepherd_sim.engines import ENGINES
 from shepherd_sim.errors import ConfigError
 
 from ..scenario_args import add_scenario_arguments, scenario_from_args
@@ -17,10 +18,10 @@ def add_arguments(parser):
                              'controller YAML file (default: table1)')
     parser.add_argument('--trials', type=int, default=100, help='number of trials (default: 100)')
     parser.add_argument('--seed', type=int, default=1, help='base seed of the trials (default: 1)')
-    parser.add_argument('--engine', choices=('fast', 'pymunk'), default='fast',
+    parser.add_argument('--engine', choices=ENGINES, default='fast',
                         help='simulation engine (default: fast)')
     parser.add_argument('--jobs', type=int, default=None,
-                        help='threads (fast) or processes (pymunk); default: all cores')
+                        help='threads (fast) or processes (pymunk, enki); default: all cores')
     parser.add_argument('--json', action='store_true',
                         help='print one JSON object instead of text')
     parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import sys
 
+from shepherd_sim.engines import ENGINES
 from shepherd_sim.errors import ShepherdError
 
 # option -> dotted config key
@@ -33,7 +34,7 @@ def add_arguments(parser):
     parser.add_argument('--post-trials', type=int, metavar='K',
                         help='post-evaluation trials per final best (100; 0 = none)')
     parser.add_argument('--seed', type=int, metavar='S', help='base seed of the experiment (1)')
-    parser.add_argument('--engine', choices=('fast', 'pymunk'), help='simulation engine (fast)')
+    parser.add_argument('--engine', choices=ENGINES, help='simulation engine (fast)')
     parser.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                         help='override a scenario or world key, e.g. --set sheep_u=0 '
                              '(repeatable)')

@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 import sys
 
+from shepherd_sim.engines import ENGINES
 from shepherd_sim.errors import ConfigError
 
 
@@ -17,7 +18,7 @@ def add_arguments(parser):
                         help='variants to run (default: all; see --list)')
     parser.add_argument('--list', action='store_true', help='list the variants and exit')
     parser.add_argument('--csv', type=Path, help='write the table as CSV here')
-    parser.add_argument('--engine', choices=('fast', 'pymunk'), default='fast')
+    parser.add_argument('--engine', choices=ENGINES, default='fast')
     from ..distributed.cluster import add_cluster_arguments
     add_cluster_arguments(parser)
 

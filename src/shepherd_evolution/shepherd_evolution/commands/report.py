@@ -11,6 +11,7 @@ import shlex
 import sys
 import time
 
+from shepherd_sim.engines import ENGINES
 from shepherd_sim.errors import ConfigError
 
 TITLES = {
@@ -52,7 +53,7 @@ def add_arguments(parser):
                              '--set duration=600 (repeatable)')
     parser.add_argument('--seed', type=int, default=1, help='base seed (default: 1)')
     parser.add_argument('--jobs', type=int, default=None, help='threads (default: all cores)')
-    parser.add_argument('--engine', choices=('fast', 'pymunk'), default='fast',
+    parser.add_argument('--engine', choices=ENGINES, default='fast',
                         help='simulation engine (default: fast)')
     parser.add_argument('--no-progress', action='store_true', help='hide the progress bars')
     from ..distributed.cluster import add_cluster_arguments

@@ -16,6 +16,7 @@ import sys
 import tempfile
 import time
 
+from shepherd_sim.engines import ENGINES
 from shepherd_sim.errors import ConfigError, ShepherdError
 
 from .record import STOP_DRAIN_MAX
@@ -40,7 +41,7 @@ def add_arguments(parser):
                         'YAML file (default: table1); a computing kind (strombom) observes '
                         'the world_state topic')
     g.add_argument('--seed', type=int, default=0, help='seed of the trial (default: 0)')
-    g.add_argument('--engine', choices=('fast', 'pymunk'), default='fast',
+    g.add_argument('--engine', choices=ENGINES, default='fast',
                    help='physics engine of the sim node (default: fast)')
     g = parser.add_argument_group('node graph')
     g.add_argument('--processes', choices=('container', 'separate'), default='container',

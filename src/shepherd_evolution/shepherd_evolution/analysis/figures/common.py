@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 import time
 
+from shepherd_sim.engines import ENGINES
 from shepherd_sim.errors import ConfigError
 
 from .paths import data_dir, figures_dir
@@ -32,8 +33,8 @@ def add_common_arguments(parser, *, trials: int, quick_trials: int, controller: 
     parser.add_argument('--seed', type=int, default=1,
                         help='base seed; every point uses the same trial seeds (default: 1)')
     parser.add_argument('--jobs', type=int, default=None,
-                        help='threads (fast) or processes (pymunk); default: all cores')
-    parser.add_argument('--engine', choices=('fast', 'pymunk'), default='fast',
+                        help='threads (fast) or processes (pymunk, enki); default: all cores')
+    parser.add_argument('--engine', choices=ENGINES, default='fast',
                         help='simulation engine (default: fast)')
     parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')
     if controller is not None:
