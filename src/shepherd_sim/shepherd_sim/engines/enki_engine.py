@@ -5,6 +5,8 @@ Every control tick the controllers answer the shepherds' readings and the sheep'
 World::step(dt): its DifferentialWheeled moves each e-puck along its mid-step heading,
 collisions are Enki's, and by default its wheel noise is Enki's own, a uniform factor in
 [1 - a, 1 + a] per wheel per physics step from its generator, seeded per trial from our seed.
+The new speeds move the robots from the tick's first physics step, as those of an Enki
+controller that runs in the robots' control step (enki_shim.cpp, Puck).
 
 Sensing (`world.enki_sensing`):
 * `camera`: every shepherd carries an Enki CircularCam at the sensor's origin (the front edge,
@@ -193,19 +195,22 @@ class EnkiPhysics:
         P, lib, scene = self.P, self.lib, self._scene
         if not self.per_substep:
             _wheel_speeds(pos, S.cs, cmd, key, tick, self.own_noise, P, S, self._speeds)
-            lib.shepherd_enki_set_speeds(scene, self._ptr['_speeds'])
-            lib.shepherd_enki_step(scene, P.dt, P.substeps)
+            lib.shepherd_enki_set_speeds(scene, self._ptr['_speeds'], P.dt)
+            lib.shepherd_enki_step(scene, P.dt, P.substeps, 1)
         else:
+            own_per_step = self.own_noise and P.noise_per_step == 1
+            moving_goal = P.goal_solid == 1 and P.goal_motion != kernels.GOAL_STATIC
             for sub in range(P.substeps):
-                if sub == 0 or (self.own_noise and P.noise_per_step == 1):
+                if sub == 0 or own_per_step:
                     counter = tick * P.substeps + sub if P.noise_per_step == 1 else tick
                     _wheel_speeds(pos, S.cs, cmd, key, counter, self.own_noise, P, S,
                                   self._speeds)
-                    lib.shepherd_enki_set_speeds(scene, self._ptr['_speeds'])
-                if P.goal_solid == 1 and P.goal_motion != kernels.GOAL_STATIC:
+                    lib.shepherd_enki_set_speeds(scene, self._ptr['_speeds'], P.dt)
+                if moving_goal:
                     gx, gy = kernels.goal_at(tick * P.period + (sub + 1) * P.dt, P)
                     lib.shepherd_enki_set_goal(scene, gx * CM, gy * CM)
-                lib.shepherd_enki_step(scene, P.dt, 1)
+                last = sub == P.substeps - 1
+                lib.shepherd_enki_step(scene, P.dt, 1, int(last or own_per_step))
         lib.shepherd_enki_poses(scene, self._ptr['_poses'])
         return _take_poses(self._poses, pos, theta, S.cs, (tick + 1) * P.period, P)
 

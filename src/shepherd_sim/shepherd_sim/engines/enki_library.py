@@ -103,9 +103,9 @@ def library() -> ctypes.CDLL:
     so.shepherd_enki_create.restype = vp
     so.shepherd_enki_create.argtypes = [i, i, _P, _P, _P, i, _P, ul]
     so.shepherd_enki_destroy.argtypes = [vp]
-    so.shepherd_enki_set_speeds.argtypes = [vp, _P]
+    so.shepherd_enki_set_speeds.argtypes = [vp, _P, d]
     so.shepherd_enki_set_goal.argtypes = [vp, d, d]
-    so.shepherd_enki_step.argtypes = [vp, d, i]
+    so.shepherd_enki_step.argtypes = [vp, d, i, i]
     so.shepherd_enki_poses.argtypes = [vp, _P]
     so.shepherd_enki_cameras.argtypes = [vp, i, _P, _P]
     return so

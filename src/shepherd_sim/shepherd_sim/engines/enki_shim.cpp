@@ -39,12 +39,20 @@ struct Goal : public PhysicalObject {
     }
 };
 
+// An e-puck whose controller runs in the control step of the last physics step before a
+// control tick, as an Enki controller in a robot's controlStep does: that step's control step
+// is deferred until the new wheel speeds are set (shepherd_enki_set_speeds), so that each
+// World::step still draws the wheel noise once and the new speeds move the next step.
 struct Puck : public DifferentialWheeled {
+    bool defer = false;
     Puck(double axle, double vmax, double noise, double radius, double height, double mass,
          const Color &color)
         : DifferentialWheeled(axle, vmax, noise) {
         setCylindric(radius, height, mass);
         setColor(color);
+    }
+    void controlStep(double dt) override {
+        if (!defer) DifferentialWheeled::controlStep(dt);
     }
 };
 
@@ -113,25 +121,38 @@ void *shepherd_enki_create(int m, int n, const double *pose, const double *robot
 
 void shepherd_enki_destroy(void *scene) { delete static_cast<Scene *>(scene); }
 
-// Commanded wheel speeds (cm/s), (m + n) x 2: left, right.
-void shepherd_enki_set_speeds(void *scene, const double *speeds) {
+// Commanded wheel speeds (cm/s), (m + n) x 2: left, right; then every robot's control step
+// (wheel noise, in index order): the control step the last World::step deferred.
+void shepherd_enki_set_speeds(void *scene, const double *speeds, double dt) {
     auto *s = static_cast<Scene *>(scene);
+    std::lock_guard<std::mutex> hold(enki_random_lock);
+    Enki::random = s->rng;
     for (std::size_t i = 0; i < s->robots.size(); ++i) {
-        s->robots[i]->leftSpeed = speeds[2 * i];
-        s->robots[i]->rightSpeed = speeds[2 * i + 1];
+        Puck *p = s->robots[i];
+        p->leftSpeed = speeds[2 * i];
+        p->rightSpeed = speeds[2 * i + 1];
+        p->defer = false;
+        p->controlStep(dt);
     }
+    s->rng = Enki::random;
 }
 
 void shepherd_enki_set_goal(void *scene, double x, double y) {
     static_cast<Scene *>(scene)->goal->pos = Enki::Point(x, y);
 }
 
-// `steps` calls of World::step(dt): physics, then each robot's control step (wheel noise).
-void shepherd_enki_step(void *scene, double dt, int steps) {
+// `steps` calls of World::step(dt): physics, then each robot's control step (wheel noise);
+// defer_last: the last step leaves the robots' control step to shepherd_enki_set_speeds.
+void shepherd_enki_step(void *scene, double dt, int steps, int defer_last) {
     auto *s = static_cast<Scene *>(scene);
     std::lock_guard<std::mutex> hold(enki_random_lock);
     Enki::random = s->rng;
-    for (int k = 0; k < steps; ++k) s->world.step(dt, 1);
+    for (int k = 0; k < steps; ++k) {
+        if (defer_last && k == steps - 1) {
+            for (Puck *p : s->robots) p->defer = true;
+        }
+        s->world.step(dt, 1);
+    }
     s->rng = Enki::random;
 }
 
