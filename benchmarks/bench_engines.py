@@ -1,12 +1,14 @@
-"""Fast (numba) vs pymunk engine on the paper's scenario, measured in one run.
+"""Fast (numba), pymunk and Enki engines on the paper's scenario, measured in one run.
 
-    python benchmarks/bench_engines.py [--trials 40] [--pymunk-trials 2] [--duration 1500]
-                                       [--no-cold] [--no-limits]
+    python benchmarks/bench_engines.py [--trials 40] [--pymunk-trials 2] [--enki-trials 8]
+                                       [--duration 1500] [--no-cold] [--no-limits]
 
 Prints the numba compile time into an empty cache and the cache-load time (neither counted:
 the warm-up runs both kernel paths, one world per thread and lane groups, before anything is
 timed), fast-engine trials/s on all cores, wall clock (and without contact resolution, to
-show its share), pymunk trials/s on all cores, and their ratio. m = 10, n = 20, dt = 0.01 s,
+show its share), pymunk trials/s on all cores, Enki trials/s on all cores (one process per
+core, started and warmed before the timing; Enki with its camera and a solid goal), and the
+ratios. m = 10, n = 20, dt = 0.01 s,
 Table 1. The wall-clock rates are the figures; quote them only from an idle machine (load
 below 0.5). A secondary line gives the rate from the CPU time of the engine's threads
 divided by their number: an estimate, which on a loaded machine overstates what idle cores
@@ -49,6 +51,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--trials', type=int, default=40)
     ap.add_argument('--pymunk-trials', type=int, default=2)
+    ap.add_argument('--enki-trials', type=int, default=8)
     ap.add_argument('--duration', type=float, default=paper.T_TRIAL)
     ap.add_argument('--no-cold', action='store_true', help='skip the cold-cache compile')
     ap.add_argument('--no-limits', action='store_true', help='skip the limit analysis')
@@ -66,6 +69,10 @@ def main():
     t = time.perf_counter()
     ref.run(scn, paper.TABLE1, trial_seeds(1, args.pymunk_trials))
     ref_rate = args.pymunk_trials / (time.perf_counter() - t)
+    enki = make_engine('enki')
+    enki_scn = scn.replace(goal_solid=True)
+    enki.run(enki_scn.replace(duration=1.0), paper.TABLE1, trial_seeds(2, enki.jobs))  # warm
+    enki_rate, _ = rates(enki, enki_scn, args.enki_trials)   # CPU time: in the workers
     print(f'cores: {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} at the start '
           f'(quote figures only below 0.5), scenario m={scn.n_shepherds} n={scn.n_sheep} '
           f'{scn.duration:g} s, dt={scn.world.dt} s')
@@ -79,7 +86,10 @@ def main():
     print(f'  secondary, from the CPU time of the threads (an estimate, not a measurement): '
           f'{fast_idle:.2f} trials/s, no contacts {free_idle:.2f}')
     print(f'pymunk engine: {ref_rate:8.3f} trials/s ({args.pymunk_trials} trials)')
-    print(f'ratio fast / pymunk: {fast_rate / ref_rate:.0f}x')
+    print(f'enki engine:   {enki_rate:8.3f} trials/s wall clock ({args.enki_trials} trials, '
+          f'{enki.jobs} processes)')
+    print(f'ratio fast / pymunk: {fast_rate / ref_rate:.0f}x, fast / enki: '
+          f'{fast_rate / enki_rate:.0f}x, enki / pymunk: {enki_rate / ref_rate:.1f}x')
     if not args.no_limits:
         limits(scn, fast_idle)
 
