@@ -102,6 +102,22 @@ def test_environment():
     assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
 
 
+@setup_workspace
+def test_pyenki_comes_alone_from_the_systems_dist_packages():
+    """scripts/setup makes pyenki importable without putting dist-packages on the path."""
+    import sys
+    import sysconfig
+    if not Path('/usr/include/enki/PhysicalEngine.h').exists() and not os.environ.get('CI'):
+        pytest.skip('Enki is not installed (apt-get install python3-enki2 libenki-dev)')
+    pth = Path(sysconfig.get_paths()['purelib']) / 'shepherd-enki.pth'
+    folder = Path(pth.read_text().strip())
+    assert [p.name.split('.')[0] for p in folder.iterdir()] == ['pyenki']
+    assert not [p for p in sys.path if 'dist-packages' in p]
+    import pyenki
+    assert Path(pyenki.__file__).parent == folder
+    assert len(pyenki.EPuck().cameraImage) == 60
+
+
 def _console_scripts(package):
     """(name, module) for each console script declared in the package's setup.py."""
     tree = ast.parse((ROOT / 'src' / package / 'setup.py').read_text())

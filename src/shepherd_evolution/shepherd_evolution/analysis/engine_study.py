@@ -1,4 +1,4 @@
-"""The cross-engine study: fast, pymunk and Enki on the questions only the paper's simulator settles.
+"""The cross-engine study: fast, pymunk and Enki on what only the paper's simulator settles.
 
 Questions (docs/FIDELITY.md, "The paper's simulator"):
 * `model`: does Enki need our three modelling choices? Table 1 in the default model and in the
@@ -27,9 +27,9 @@ from .fidelity import CAMERA, PRINTED
 QUESTIONS = ('model', 'scaling', 'noise', 'more')
 REQUIRED = ('model', 'scaling', 'noise')
 DELIVER_FRACTION = 0.9
-COLUMNS = ['question', 'condition', 'variant', 'engine', 'sensing', 'goal_solid', 'model', 'controller',
-           'm', 'n', 'duration_s', 'trials', 'success_mean', 'success_std', 'fitness_mean',
-           'deliver_median_s', 'delivered']
+COLUMNS = ['question', 'condition', 'variant', 'engine', 'sensing', 'goal_solid', 'model',
+           'controller', 'm', 'n', 'duration_s', 'trials', 'success_mean', 'success_std',
+           'fitness_mean', 'deliver_median_s', 'delivered']
 
 
 @dataclass(frozen=True)
@@ -116,7 +116,7 @@ def select(cells, questions=None, engines=None) -> list[StudyCell]:
 
 
 def row(cell: StudyCell, res) -> dict:
-    """The CSV row of a finished cell (res: sweep.CellResult)."""
+    """Return the CSV row of a finished cell (res: sweep.CellResult)."""
     times = np.asarray(res.deliver_s, float)
     # Median over every trial, an undelivered one counting as later than any (nan if the
     # median trial did not deliver).

@@ -26,10 +26,10 @@ import math
 from numba import njit
 import numpy as np
 
-from .. import kernels, paper
-from ..errors import ConfigError
 from . import enki_library
 from .world_engine import WorldEngine
+from .. import kernels, paper
+from ..errors import ConfigError
 
 # Version of this engine's digits beyond Enki and the binding (their hashes are in
 # engine_version): bump it with every change here that alters a trial's result.
@@ -69,10 +69,10 @@ def check_model(scn) -> None:
                           'the default, is drawn every physics step)')
     if w.enki_sensing == 'camera':
         if w.sensor_depth != 'centre':
-            raise ConfigError(f'world.sensor_depth={w.sensor_depth!r}: Enki\'s camera draws '
+            raise ConfigError(f"world.sensor_depth={w.sensor_depth!r}: Enki's camera draws "
                               "the nearest centre; use 'centre' or world.enki_sensing='geometry'")
         if w.sensor_half_angle <= 0.0:
-            raise ConfigError('world.sensor_half_angle=0 (a ray): Enki\'s camera needs a field '
+            raise ConfigError("world.sensor_half_angle=0 (a ray): Enki's camera needs a field "
                               "of view > 0; use world.enki_sensing='geometry' for a ray")
 
 
@@ -112,7 +112,7 @@ def _take_poses(poses, pos, theta, cs, t, P):
 
 @njit(cache=True)
 def _classify(rgb, refs, tol):
-    """Reading class of one pixel colour (refs rows: class, r, g, b); -1 if none matches."""
+    """Classify one pixel colour by refs (rows: class, r, g, b); -1 if none matches."""
     for j in range(refs.shape[0]):
         if abs(rgb[0] - refs[j, 1]) <= tol and abs(rgb[1] - refs[j, 2]) <= tol \
                 and abs(rgb[2] - refs[j, 3]) <= tol:
@@ -122,7 +122,7 @@ def _classify(rgb, refs, tol):
 
 @njit(cache=True)
 def _camera_readings(rgb, depth2, goal_depth2, refs, tol, key, tick, P, out):
-    """Readings I from the cameras (m, px, 3), (m, px) and the goal pass; -1 for a bad colour."""
+    """Compute readings I from the cameras (m, px, 3), (m, px) and goal pass; -1: bad colour."""
     big = 1e300
     for i in range(P.m):
         k = 0
@@ -215,7 +215,7 @@ class EnkiPhysics:
         return _take_poses(self._poses, pos, theta, S.cs, (tick + 1) * P.period, P)
 
     def sense(self, pos, cs, tick, key, out) -> None:
-        """Readings I of every shepherd at tick `tick` (camera or geometry, noise included)."""
+        """Write the readings I of every shepherd at tick `tick` (camera or geometry, noise on)."""
         P = self.P
         if not self.camera:
             kernels.sense_all(pos, cs, tick, key, P, out)

@@ -39,8 +39,8 @@ def find_enki() -> tuple[Path, Path]:
         if header.exists() and lib is not None:
             return prefix / 'include', lib
     where = ', '.join(str(p) for p in _prefixes())
-    raise ConfigError(f'engine=enki needs Enki (libenki and its headers, not found under {where}); '
-                      f'install it: {INSTALL_HINT}')
+    raise ConfigError(f'engine=enki needs Enki (libenki and its headers, not found under '
+                      f'{where}); install it: {INSTALL_HINT}')
 
 
 def _digest(*paths: Path) -> str:
@@ -112,7 +112,7 @@ def library() -> ctypes.CDLL:
 
 
 def pointer(a) -> ctypes.POINTER:
-    """A C double* to a C-contiguous float64 array (the array must outlive the call)."""
+    """Return a C double* to a C-contiguous float64 array (which must outlive the call)."""
     return a.ctypes.data_as(_P)
 
 

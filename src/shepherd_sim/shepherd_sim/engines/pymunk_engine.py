@@ -11,8 +11,8 @@ import math
 
 import pymunk
 
-from .. import kernels
 from .world_engine import WorldEngine
+from .. import kernels
 
 # Fraction of an overlap that Chipmunk leaves after one second; 1e-60 removes ~75% per 0.01 s.
 COLLISION_BIAS = 1e-60

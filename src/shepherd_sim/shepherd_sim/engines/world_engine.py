@@ -55,7 +55,7 @@ class WorldEngine:
         self._pool = None
 
     def _workers(self) -> ProcessPoolExecutor:
-        """The engine's worker processes, started once and kept for its later runs."""
+        """Return the engine's worker processes, started once and kept for its later runs."""
         if self._pool is None:
             self._pool = ProcessPoolExecutor(self.jobs, mp_context=mp.get_context('spawn'))
         return self._pool

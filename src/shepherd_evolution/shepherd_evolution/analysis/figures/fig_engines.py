@@ -77,7 +77,7 @@ def add_arguments(parser):
     parser.add_argument('--trials', type=int, default=None,
                         help="at most this many trials per cell (default: the study's counts)")
     parser.add_argument('--duration', type=float, default=None,
-                        help='trial length in s (default: 1500, the paper\'s)')
+                        help="trial length in s (default: 1500, the paper's)")
     parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')
 
 
