@@ -131,3 +131,40 @@ def row(cell: StudyCell, res) -> dict:
             'duration_s': cell.duration, 'trials': res.trials, 'success_mean': res.mean,
             'success_std': res.std, 'fitness_mean': float(np.mean(res.fitness)),
             'deliver_median_s': median, 'delivered': len(done) / len(times)}
+
+
+def machine_summary() -> str:
+    """Cores, CPU model and vector instruction set of this machine, in one phrase."""
+    import os
+    model, flags = 'unknown CPU', set()
+    try:
+        for line in open('/proc/cpuinfo'):
+            key, _, value = line.partition(':')
+            if key.strip() == 'model name' and model == 'unknown CPU':
+                model = value.strip()
+            elif key.strip() == 'flags' and not flags:
+                flags = set(value.split())
+    except OSError:
+        pass
+    isa = 'AVX-512' if 'avx512f' in flags else 'AVX2, no AVX-512' if 'avx2' in flags else \
+        'no AVX2'
+    return f'{os.cpu_count()} cores, {model}, {isa}'
+
+
+def markdown(rows: list[dict], command: str, when: str, versions: dict) -> str:
+    """Tables of the study by question, with the machine, date, command and engine versions."""
+    out = [f'Machine: {machine_summary()}. Date: {when}. Command: `{command}`.', '',
+           'Engines: ' + '; '.join(f'{k} `{v}`' for k, v in versions.items()) + '.', '']
+    for q in dict.fromkeys(r['question'] for r in rows):
+        out += [f'**{q}**', '',
+                '| condition | engine variant | sensing | solid goal | trials | success % '
+                '(mean +- sd) | median time to 90 % (s) | trials delivering 90 % |',
+                '|---|---|---|---|---|---|---|---|']
+        for r in (r for r in rows if r['question'] == q):
+            t = r['deliver_median_s']
+            out.append(f"| {r['condition']} | {r['variant']} | {r['sensing']} | "
+                       f"{'yes' if r['goal_solid'] else 'no'} | {r['trials']} | "
+                       f"{100 * r['success_mean']:.1f} +- {100 * r['success_std']:.1f} | "
+                       f"{'-' if t != t else f'{t:.0f}'} | {100 * r['delivered']:.0f} % |")
+        out.append('')
+    return '\n'.join(out)

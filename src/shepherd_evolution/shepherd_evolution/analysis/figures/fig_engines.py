@@ -86,10 +86,22 @@ def run(args) -> int:
     t0 = time.perf_counter()
     opts = EnginesOptions.from_args(args)
     rows = run_study(opts)
+    import datetime
+    import shlex
+    import sys
+
+    from shepherd_sim.engines import engine_version
+
     from . import common
-    from ..engine_study import COLUMNS
+    from ..engine_study import COLUMNS, markdown
     common.write_csv(opts.out / 'engines.csv', rows, COLUMNS)
     plot(rows, opts.out / 'engines.png')
+    engines = dict.fromkeys(r['engine'] for r in rows)
+    command = 'shepherd figure engines ' + shlex.join(sys.argv[sys.argv.index('engines') + 1:]) \
+        if 'engines' in sys.argv else 'shepherd figure engines'
+    (opts.out / 'engines.md').write_text(markdown(
+        rows, command.strip(), datetime.date.today().isoformat(),
+        {e: engine_version(e) for e in engines}))
     common.done(opts.out / 'engines.csv', t0, f'and engines.png ({len(rows)} cells)')
     return 0
 
