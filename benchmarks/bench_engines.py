@@ -1,7 +1,7 @@
 """Fast (numba) vs pymunk engine on the paper's scenario, measured in one run.
 
     python benchmarks/bench_engines.py [--trials 40] [--pymunk-trials 2] [--duration 1500]
-                                       [--no-cold] [--no-limits]
+                                       [--no-cold] [--no-limits] [--pymunk-only]
 
 Prints the numba compile time into an empty cache and the cache-load time (neither counted:
 the warm-up runs both kernel paths, one world per thread and lane groups, before anything is
@@ -52,7 +52,12 @@ def main():
     ap.add_argument('--duration', type=float, default=paper.T_TRIAL)
     ap.add_argument('--no-cold', action='store_true', help='skip the cold-cache compile')
     ap.add_argument('--no-limits', action='store_true', help='skip the limit analysis')
+    ap.add_argument('--pymunk-only', action='store_true',
+                    help='time the pymunk engine alone (its trials/s and s per trial)')
     args = ap.parse_args()
+    if args.pymunk_only:
+        pymunk_alone(ScenarioConfig(duration=args.duration), args.pymunk_trials)
+        return
     cold_s = None if args.no_cold else engine_limits.cold_compile_seconds()
     scn = ScenarioConfig(duration=args.duration)
     fast = make_engine('fast')
@@ -82,6 +87,20 @@ def main():
     print(f'ratio fast / pymunk: {fast_rate / ref_rate:.0f}x')
     if not args.no_limits:
         limits(scn, fast_idle)
+
+
+def pymunk_alone(scn, trials):
+    """Print pymunk trials/s on all cores (a warm-up trial of 1 s first loads its kernels)."""
+    ref = make_engine('pymunk')
+    ref.run(scn.replace(duration=1.0), paper.TABLE1, trial_seeds(1, 1))
+    load = os.getloadavg()[0]
+    t = time.perf_counter()
+    ref.run(scn, paper.TABLE1, trial_seeds(1, trials))
+    wall = time.perf_counter() - t
+    print(f'cores: {os.cpu_count()}, load average {load:.2f} at the start, scenario '
+          f'm={scn.n_shepherds} n={scn.n_sheep} {scn.duration:g} s, dt={scn.world.dt} s')
+    print(f'pymunk engine: {trials / wall:8.3f} trials/s ({trials} trials on {ref.jobs} '
+          f'processes, {wall:.1f} s wall clock)')
 
 
 def limits(scn, fast_rate):
