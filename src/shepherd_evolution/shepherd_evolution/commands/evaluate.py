@@ -38,7 +38,7 @@ def kind_params(controller) -> dict:
 
 def run(args) -> int:
     from shepherd_controller.presets import load_controller
-    from shepherd_sim.engines import make_engine
+    from shepherd_sim.engines import check_scenario, make_engine
     from shepherd_sim.seeding import trial_seeds
     from tqdm import tqdm
 
@@ -49,6 +49,7 @@ def run(args) -> int:
     from ..distributed.cluster import ClusterOptions, cluster_engine
     controller = load_controller(args.controller)
     scn = scenario_from_args(args, sensor_states=controller.sensor_states)
+    check_scenario(args.engine, scn)
     cluster = cluster_engine(ClusterOptions.from_args(args), args.engine)
     engine = cluster or make_engine(args.engine, args.jobs)
     seeds = trial_seeds(args.seed, args.trials)

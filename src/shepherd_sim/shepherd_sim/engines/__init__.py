@@ -33,6 +33,13 @@ def engine_version(name: str) -> str:
     raise ConfigError(f'engine={name!r} is not allowed; choose one of: {", ".join(ENGINES)}')
 
 
+def check_scenario(name: str, scn) -> None:
+    """Refuse, in one line, a scenario that engine `name` cannot run (before any trial)."""
+    if name == 'enki':
+        from .enki_engine import check_model
+        check_model(scn)
+
+
 def make_engine(name: str = 'fast', jobs: int | None = None):
     if name == 'fast':
         from .fast import FastEngine
