@@ -69,7 +69,8 @@ _node_executables_on_path()
 # The test files that take longest (a minute or more on 2 cores), longest first: scripts/test's
 # workers take whole files in collection order, so these start early and the workers end
 # together. Order only; a test never depends on it.
-LONG_FILES = ('sim/test_engines.py', 'sim/test_enki.py', 'evolution/test_multinode.py', 'evolution/test_cluster.py',
+LONG_FILES = ('sim/test_engines.py', 'sim/test_enki.py', 'evolution/test_multinode.py',
+              'evolution/test_cluster.py',
               'ros/test_launch_files.py', 'ros/test_recording_complete.py',
               'evolution/test_concurrent_runs.py', 'ros/test_live_view.py', 'ros/test_load.py',
               'ros/test_faults.py', 'ros/test_run_cli.py', 'ros/test_camera_sensing.py',
