@@ -224,16 +224,19 @@ def test_report_quick_indexes_every_png(tmp_path, monkeypatch, extended):
     for png in pngs:
         assert f']({png})' in index
         assert (out / png.replace('.png', '.csv')).exists()
-    assert 'shepherd figure 5 --out' in index and '| Paper | Ours | Verdict |' in index
+    assert 'shepherd figure 5 --out' in index
+    assert '| The paper says (section) | We measured | Verdict |' in index
     assert re.search(r'Fig\. 2.*\n\n\*skipped', index)
     page = (out / 'report.html').read_text()
     for png in pngs:
         assert f'<img src="{png}"' in page
-    marks = re.findall(r'<td class="(pass|deviate|missing)">. (pass|deviate|not measured)</td>',
-                       page)
-    assert marks and all({'pass': 'pass', 'deviate': 'deviate', 'missing': 'not measured'}[a]
-                         == b for a, b in marks)
-    verdicts = re.findall(r'\| . (pass|deviate|not measured) \|', index)
+    assert 'Low-trial preview (--quick)' in page and 'Low-trial preview (--quick)' in index
+    marks = re.findall(r'<td class="(pass|deviate|unshown|missing)">. (pass|deviate|not shown '
+                       r'at this trial count|not measured)</td>', page)
+    assert marks and all({'pass': 'pass', 'deviate': 'deviate', 'missing': 'not measured',
+                          'unshown': 'not shown at this trial count'}[a] == b for a, b in marks)
+    verdicts = re.findall(r'\| . (pass|deviate|not shown at this trial count|not measured) \|',
+                          index)
     assert sorted(verdicts) == sorted(b for _, b in marks)    # the same checks on both pages
 
 

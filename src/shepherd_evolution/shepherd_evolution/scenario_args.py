@@ -1,6 +1,8 @@
 """Command-line options shared by every command that builds a scenario."""
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
+
 from shepherd_sim.config import ScenarioConfig
 from shepherd_sim.errors import ConfigError
 from shepherd_sim.ros_params import WORLD_PREFIX     # world.<key>, as the sim node names them
@@ -29,7 +31,33 @@ def add_scenario_arguments(parser, *, shepherds: int | None = None, sheep: int |
                    help='override any scenario or world key, e.g. --set sheep_u=0 (repeatable)')
 
 
+@dataclass(frozen=True)
+class ScenarioOptions:
+    """The scenario options of a command (add_scenario_arguments), parsed once."""
+
+    FIELDS = ('scenario', 'shepherds', 'sheep', 'sensor', 'noise', 'noise_on', 'duration',
+              'set')      # the Namespace's names; --set is `sets` here
+
+    scenario: str | None = None
+    shepherds: int | None = None
+    sheep: int | None = None
+    sensor: int | None = None
+    noise: float | None = None
+    noise_on: str | None = None
+    duration: float | None = None
+    sets: tuple[str, ...] = ()
+
+    @classmethod
+    def from_args(cls, args) -> 'ScenarioOptions':
+        values = {k: getattr(args, k, None) for k in cls.FIELDS if k != 'set'}
+        return cls(**values, sets=tuple(getattr(args, 'set', None) or ()))
+
+    def replace(self, **changes) -> 'ScenarioOptions':
+        return replace(self, **changes)
+
+
 def scenario_from_args(args, sensor_states: int | None = None) -> ScenarioConfig:
+    """Build the scenario of the options (a ScenarioOptions, or a Namespace with them)."""
     import yaml
     scn = ScenarioConfig.from_yaml(args.scenario) if args.scenario else ScenarioConfig()
     changes = {}
@@ -42,7 +70,8 @@ def scenario_from_args(args, sensor_states: int | None = None) -> ScenarioConfig
         raise ConfigError(f'--sensor={sensor} does not fit a {sensor_states}-state controller')
     if sensor is not None or sensor_states is not None:
         changes['sensor_states'] = sensor or sensor_states
-    for item in getattr(args, 'set', []):
+    sets = getattr(args, 'sets', None)
+    for item in getattr(args, 'set', []) if sets is None else sets:
         key, sep, value = item.partition('=')
         if not sep:
             raise ConfigError(f'--set {item!r} must be KEY=VALUE')

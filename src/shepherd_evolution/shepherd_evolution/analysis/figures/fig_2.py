@@ -4,8 +4,8 @@ For every generation: the best fitness F(T) of the generation (Eq. 6 averaged ov
 trials; lower is better) over the runs: the median (solid line), the mean (dashed, with more
 than one run) and the minimum and maximum as the envelope, on a logarithmic fitness axis
 (F spans five or more decades from the first generation to a shepherding controller).
-Reads DIR/run_*/log.jsonl only, no simulation; runs that were stopped early count for the
-generations they finished.
+Reads DIR/run_*/log.jsonl, or DIR/log.jsonl of a single run, only, no simulation; runs that
+were stopped early count for the generations they finished.
 """
 from __future__ import annotations
 
@@ -22,7 +22,11 @@ def add_arguments(parser):
 
 
 def load_logs(run_dir) -> dict:
-    """Read every DIR/run_*/log.jsonl: run name -> list of GenerationRecord dicts."""
+    """Read the logs of a run folder: run name -> list of GenerationRecord dicts.
+
+    A folder of many runs holds DIR/run_*/log.jsonl; a folder of one run (`evolve --runs 1`)
+    holds DIR/log.jsonl.
+    """
     import json
     from pathlib import Path
 
@@ -30,17 +34,19 @@ def load_logs(run_dir) -> dict:
     d = Path(run_dir)
     if not d.is_dir():
         raise ConfigError(f'{str(d)!r} is not a run directory')
+    paths = sorted(d.glob('run_*/log.jsonl')) or sorted(d.glob('log.jsonl'))
     runs = {}
-    for path in sorted(d.glob('run_*/log.jsonl')):
+    for path in paths:
         try:
             rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
         except (OSError, ValueError) as exc:
             raise ConfigError(f'{path}: unreadable log ({" ".join(str(exc).split())})') \
                 from None
         if rows:
-            runs[path.parent.name] = rows
+            runs[path.parent.name if path.parent != d else d.name] = rows
     if not runs:
-        raise ConfigError(f'no run_*/log.jsonl with a finished generation in {str(d)!r}')
+        raise ConfigError(f'no log.jsonl or run_*/log.jsonl with a finished generation in '
+                          f'{str(d)!r}')
     return runs
 
 
@@ -76,40 +82,46 @@ def _paths(args):
     return out, out.with_suffix('.csv')
 
 
-def run(args) -> int:
-    import time
-
-    from . import common, style
-    t0 = time.perf_counter()
-    runs = load_logs(args.run_dir)
-    rows = dynamics(runs)
-    png, csv = _paths(args)
-    common.write_csv(csv, rows, ['generation', 'runs', 'best_mean', 'best_min', 'best_max',
-                                 'best_median'])
+def draw(rows: list[dict], runs: int, png, linear: bool = False) -> None:
+    """Draw the dynamics rows of `runs` runs: median, and mean and envelope of many."""
+    from . import style
     g = [r['generation'] for r in rows]
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=(4.5, 3))
-    many = len(runs) > 1
+    many = runs > 1
     if many:
         ax.fill_between(g, [r['best_min'] for r in rows], [r['best_max'] for r in rows],
                         color='tab:blue', alpha=0.25, lw=0, label='min-max over runs')
         ax.plot(g, [r['best_mean'] for r in rows], color='tab:blue', ls='--', lw=1,
                 label='mean')
     ax.plot(g, [r['best_median'] for r in rows], color='tab:blue',
-            label=f'best fitness, median of {len(runs)} runs' if many else 'best fitness')
+            label=f'best fitness, median of {runs} runs' if many else 'best fitness')
     ax.set_xlabel('generation')
     ax.set_ylabel('fitness F(T) (Eq. 6, lower is better)')
     ax.set_xlim(1, max(g[-1], 2))
     from matplotlib.ticker import MaxNLocator
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    if not args.linear:
+    if not linear:
         ax.set_yscale('log')
-    if many:      # above the axes: the band of 30 runs fills the plot
-        ax.legend(loc='lower center', bbox_to_anchor=(0.5, 1.0), ncol=3, frameon=False,
-                  fontsize='small')
-    else:
-        ax.legend(loc='upper right')
+    # above the axes: the band of many runs fills the plot, and one run's curve its corners
+    ax.legend(loc='lower center', bbox_to_anchor=(0.5, 1.0), ncol=3, frameon=False,
+              fontsize='small')
     style.save(fig, png)
+
+
+COLUMNS = ['generation', 'runs', 'best_mean', 'best_min', 'best_max', 'best_median']
+
+
+def run(args) -> int:
+    import time
+
+    from . import common
+    t0 = time.perf_counter()
+    runs = load_logs(args.run_dir)
+    rows = dynamics(runs)
+    png, csv = _paths(args)
+    common.write_csv(csv, rows, COLUMNS)
+    draw(rows, len(runs), png, args.linear)
     last = rows[-1]
     where = (f'median of {last["runs"]} runs, range {last["best_min"]:.4g}..'
              f'{last["best_max"]:.4g}' if last['runs'] > 1 else '1 run')

@@ -1,0 +1,170 @@
+"""`shepherd report --from-results`: the shipped results, sourced claims, missing inputs."""
+from __future__ import annotations
+
+from html import unescape
+from pathlib import Path
+import re
+import shutil
+
+import pytest
+
+from shepherd_evolution import cli
+from shepherd_evolution.analysis.figures import claims, report_results
+from shepherd_evolution.analysis.figures.report_block import OURS_HEADING, PAPER_HEADING
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = ROOT / 'results'
+PAPER_PLACES = (ROOT.parent / 'shared' / 'paper.txt', Path('/work/shared/paper.txt'))
+HEADINGS = ('Abstract', 'Introduction', 'Methods', 'Problem Formulation', 'Simulation Setup',
+            'Shepherd', 'Sheep', 'Optimization Method', 'Objective Function', 'Results',
+            'Selecting the Best Controller', 'Behavioral Analysis', 'Noise Analysis',
+            'Sensitivity Analysis', 'Scalability Analysis', 'Conclusions')
+
+
+@pytest.fixture(scope='module')
+def paper() -> str:
+    path = next((p for p in PAPER_PLACES if p.exists()), None)
+    if path is None:
+        pytest.skip('the paper\'s text (shared/paper.txt beside the repository) is not here')
+    return path.read_text()
+
+
+@pytest.fixture(scope='module')
+def shipped(tmp_path_factory):
+    out = tmp_path_factory.mktemp('report')
+    assert cli.main(['report', '--from-results', str(RESULTS), '--out', str(out)]) == 0
+    return out, (out / 'report.html').read_text(), (out / 'index.md').read_text()
+
+
+def section_of(paper: str, quote: str) -> str:
+    """Return the heading above the quote in the paper, or 'caption of Figure N'."""
+    at = paper.index(quote)
+    line = paper[paper.rfind('\n', 0, at) + 1:]
+    caption = re.match(r'Figure (\d+):', line)
+    if caption:
+        return f'caption of Figure {caption[1]}'
+    before = [ln.strip() for ln in paper[:at].splitlines()]
+    return next(ln for ln in reversed(before) if ln in HEADINGS)
+
+
+def test_both_sections_and_every_paper_row_quotes_the_paper(shipped, paper):
+    _, page, index = shipped
+    assert page.count('<h2>The paper&#x27;s claims</h2>') == 1
+    assert page.count('<h2>This project&#x27;s claims</h2>') == 1
+    assert f'## {PAPER_HEADING}\n' in index and f'## {OURS_HEADING}\n' in index
+    rows = re.findall(r'<tr class="paper">(.*?)</tr>', page)
+    assert len(rows) >= 15
+    for row in rows:
+        quotes = [unescape(q) for q in re.findall(r'<q class="quote">(.*?)</q>', row)]
+        assert quotes, f'a paper row without a quote: {row[:120]}'
+        section = unescape(re.search(r'<small>paper, (.*?)</small>', row)[1])
+        for q in quotes:
+            assert q in paper, f'not in the paper: {q!r}'
+        assert section == section_of(paper, quotes[0])
+    theirs, mine = page.split('<h2>The paper&#x27;s claims</h2>')[1].split(
+        '<h2>This project&#x27;s claims</h2>')
+    for moved in ('single shepherd', 'do not beat the computation-free'):   # ours, not theirs
+        assert moved in mine and moved not in theirs
+    assert 'not in results/' not in page
+
+
+def test_every_shipped_figure_is_in_the_report(shipped):
+    out, page, _ = shipped
+    for item in report_results.INPUTS:
+        assert (RESULTS / item.path).exists()
+        assert f'<img src="{item.name}/' in page, item.name
+    for src in re.findall(r'<img src="([^"]+)"', page):
+        assert (out / unescape(src)).stat().st_size > 0
+    for figure in report_results.FIGURES:
+        assert f'id="{figure}-' in page
+
+
+def test_every_row_names_its_numbers_and_their_files(shipped):
+    _, page, _ = shipped
+    for row in re.findall(r'<tr class="(?:paper|ours)">(.*?)</tr>', page):
+        ours = unescape(re.findall(r'<td>(.*?)</td>', row)[-1])
+        assert 'results/' in ours, ours
+        if 'not measured' not in row:
+            assert ' vs ' in ours, ours
+
+
+def test_fig8_compares_the_extended_controller_at_100_and_20_sheep(shipped):
+    _, _, index = shipped
+    row = next(ln for ln in index.splitlines() if 'twice the time than herding' in ln)
+    assert 'extended, m = 10' in row and 'with 100 sheep' in row and 'with 20 sheep' in row
+    grid = {(r['controller'], r['m'], r['n']): r['deliver_median_s'] for r in
+            claims.read_csv(RESULTS / 'baselines' / 'baselines_grid.csv')}
+    assert f'at {float(grid["extended", "10", "100"]):g} s with 100' in row
+    assert f'{float(grid["extended", "10", "20"]):g} s with 20' in row
+
+
+def copy_results(tmp_path) -> Path:
+    dest = tmp_path / 'results'
+    shutil.copytree(RESULTS, dest)
+    return dest
+
+
+def test_a_missing_figure_is_named_not_a_crash(tmp_path):
+    results = copy_results(tmp_path)
+    shutil.rmtree(results / 'figures' / 'fig7b')
+    shutil.rmtree(results / 'figures' / 'fig3')
+    out = tmp_path / 'out'
+    assert cli.main(['report', '--from-results', str(results), '--out', str(out)]) == 0
+    page = unescape((out / 'report.html').read_text())
+    assert 'not in results/: fig7b' in page and 'not in results/: fig3' in page
+    assert '<img src="fig7a/fig_7.png"' in page and '<img src="fig7b/' not in page
+    row = re.search(r'scales far better with the number.*?</tr>', page)[0]
+    assert 'not in results/: fig7b' in row and 'not measured' in row
+
+
+def test_a_new_study_folder_joins_this_projects_claims(tmp_path):
+    results = copy_results(tmp_path)
+    study = results / 'figures' / 'engines'
+    study.mkdir()
+    (study / 'engines.csv').write_text('engine,trials,success_mean\nfast,10,1\n')
+    shutil.copyfile(results / 'figures' / 'fig6' / 'fig_6.png', study / 'engines.png')
+    out = tmp_path / 'out'
+    assert cli.main(['report', '--from-results', str(results), '--out', str(out)]) == 0
+    page = (out / 'report.html').read_text()
+    mine = page.split('<h2>This project&#x27;s claims</h2>')[1]
+    assert '<img src="engines/engines.png"' in mine and 'engines/engines.csv' in \
+        (out / 'index.md').read_text()
+    assert 'not recorded in sources.yaml' in mine
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['--quick'], '--quick does nothing'),
+    (['--trials', '3'], '--trials does nothing'),
+])
+def test_simulation_options_with_from_results_are_one_line(tmp_path, capsys, argv, message):
+    assert cli.main(['report', '--from-results', str(RESULTS), '--out', str(tmp_path),
+                     *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and '\n' not in err
+
+
+def test_from_results_of_no_folder_is_one_line(tmp_path, capsys):
+    assert cli.main(['report', '--from-results', str(tmp_path / 'none'), '--out',
+                     str(tmp_path / 'out')]) == 2
+    err = capsys.readouterr().err.strip()
+    assert 'is not a folder' in err and '\n' not in err
+
+
+@pytest.mark.parametrize('rate, threshold, verdict', [
+    (claims.Rate(0.5, 2), 0.9, claims.UNSHOWN),      # 2 trials cannot show a deviation
+    (claims.Rate(0.5, 100), 0.9, claims.FAILS),
+    (claims.Rate(0.95, 2), 0.9, claims.HOLDS),
+    (None, 0.9, claims.MISSING),
+])
+def test_a_deviation_needs_the_trials_to_show_it(rate, threshold, verdict):
+    assert claims.at_least(rate, threshold) == verdict
+
+
+def test_comparisons_follow_the_intervals():
+    few, many = claims.Rate(0.7, 2), claims.Rate(0.7, 1000)
+    assert claims.above(few, claims.Rate(0.8, 2)) == claims.UNSHOWN
+    assert claims.above(many, claims.Rate(0.8, 1000)) == claims.FAILS
+    assert claims.above(claims.Rate(0.9, 2), few) == claims.HOLDS
+    assert claims.not_above(claims.Rate(1.0, 1000), claims.Rate(0.2, 1000)) == claims.FAILS
+    lo, hi = claims.Rate(0.0, 100).interval
+    assert lo == 0.0 and 0.03 < hi < 0.04                    # Wilson: 3.7 % at 0 of 100
