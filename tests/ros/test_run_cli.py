@@ -25,12 +25,29 @@ def _processes_with(marker):
     return out
 
 
+def png_size(path) -> tuple[int, int]:
+    """Return (width, height) in pixels from a PNG's header."""
+    data = Path(path).read_bytes()
+    assert data[:8] == b'\x89PNG\r\n\x1a\n'
+    return int.from_bytes(data[16:20], 'big'), int.from_bytes(data[20:24], 'big')
+
+
+def test_snapshot_keeps_its_frames_beside_an_animation():
+    from shepherd_evolution.commands.run import snapshot_states
+    from shepherd_evolution.recording.snapshot import frame_ticks
+    states = {t: f'state {t}' for t in range(0, 601)}       # what --animate keeps
+    chosen = snapshot_states(states, 600, 6)
+    assert sorted(chosen) == frame_ticks(600, 6) and len(chosen) == 6
+    assert snapshot_states({0: 'a', 600: 'b'}, 600, 3) == {0: 'a', 600: 'b'}
+
+
 def test_run_prints_the_outcome_and_draws_snapshots(ros_env, ref, tmp_path):
     ns = f'run_{os.getpid()}'
     png = tmp_path / 'snap.png'
     done = subprocess.run(
         ['shepherd', 'run', '--shepherds', '3', '--sheep', '5', '--duration', '10',
-         '--seed', '4', '--snapshot', str(png), '--frames', '3', '--namespace', ns],
+         '--seed', '4', '--snapshot', str(png), '--frames', '3', '--namespace', ns,
+         '--animate', str(tmp_path / 'trial.gif'), '--frame-step', '1'],
         env=ros_env.env, capture_output=True, text=True, timeout=180)
     assert done.returncode == 0, done.stderr
     _, outcome, _ = ref.trial(ScenarioConfig(n_shepherds=3, n_sheep=5, duration=10.0), 4)
@@ -38,7 +55,11 @@ def test_run_prints_the_outcome_and_draws_snapshots(ros_env, ref, tmp_path):
     assert f'success rate {100 * outcome.success:.1f} %' in done.stdout
     assert re.search(r'100 ticks in [\d.]+ s: [\d.]+ ticks/s', done.stdout)
     assert 'missed deadlines 0' in done.stdout
-    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    from shepherd_evolution.recording import snapshot
+    panel = snapshot.draw_snapshots.__defaults__      # (title, robot_radius, size, dpi)
+    width, _ = png_size(png)
+    assert width == round(3 * panel[2] * panel[3])    # 3 panels, not one per animated state
+    assert 'animation: ' in done.stdout and (tmp_path / 'trial.gif').stat().st_size > 0
     assert not _processes_with(ns)
 
 

@@ -162,7 +162,8 @@ def run(args) -> int:
         raise ShepherdError(f'{exc}; {_salvage(args.record)}') from None
     _report(result, seconds)
     if args.snapshot:
-        _snapshot(args.snapshot, states, scenario, args.seed, result)
+        _snapshot(args.snapshot, snapshot_states(states, scenario.ticks, args.frames),
+                  scenario, args.seed, result)
     if args.animate:
         animation.from_run(args, states, scenario, result)
     if args.record:
@@ -267,6 +268,11 @@ def _sensing_params(settings, scenario) -> dict:
 def _frame_ticks(ticks, count):
     from ..recording.snapshot import frame_ticks
     return frame_ticks(ticks, count)
+
+
+def snapshot_states(states: dict, ticks: int, count: int) -> dict:
+    """Return the kept states at the --frames snapshot ticks (--animate keeps more)."""
+    return {t: states[t] for t in _frame_ticks(ticks, count) if t in states}
 
 
 def _trial(client, ticks):
