@@ -53,7 +53,7 @@ def run(args) -> int:
     ax.set_ylim(0, scn.n_shepherds)
     ax.set_title(f'{ctrl.name or "controller"}, m = {scn.n_shepherds}, n = {scn.n_sheep}, '
                  f'{n} trials')
-    ax.legend(loc='upper right')
+    style.legend_beside(ax)
     style.save(fig, out / 'fig_4.png')
     avg = ', '.join(f'{k} {v:.2f}' for k, v in zip(names, counts.mean(axis=0)))
     common.done(out / 'fig_4.png', t0, f'(time-averaged shepherds: {avg})')

@@ -46,7 +46,7 @@ def run(args) -> int:
     from shepherd_sim import paper
     from shepherd_sim.errors import ConfigError
 
-    from . import common, style
+    from . import common
     t0 = time.perf_counter()
     common.forbid(args, '5', ('--noise', '--noise-on'))
     n = common.trials(args)
@@ -66,6 +66,15 @@ def run(args) -> int:
     out = common.out_dir(args)
     common.write_csv(out / 'fig_5.csv', rows, COLUMNS)
 
+    draw(rows, curves, f'{ctrl.name or "controller"}, m = {scn.n_shepherds}, '
+                       f'n = {scn.n_sheep}, {n} trials per point', out / 'fig_5.png')
+    common.done(out / 'fig_5.png', t0)
+    return 0
+
+
+def draw(rows, curves, title, png) -> None:
+    """Draw the success curves of fig_5.csv rows (numbers, not text) to png."""
+    from . import style
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=(4.5, 3.2))
     for k, on in enumerate(curves):
@@ -81,9 +90,6 @@ def run(args) -> int:
     ax.set_ylabel('success rate (%)')
     ax.set_ylim(-3, 103)
     ax.set_xlim(-0.03, 1.03)
-    ax.set_title(f'{ctrl.name or "controller"}, m = {scn.n_shepherds}, n = {scn.n_sheep}, '
-                 f'{n} trials per point')
-    ax.legend(title='noise on', loc='lower left')
-    style.save(fig, out / 'fig_5.png')
-    common.done(out / 'fig_5.png', t0)
-    return 0
+    ax.set_title(title)
+    style.legend_beside(ax, title='noise on')
+    style.save(fig, png)

@@ -209,7 +209,7 @@ def draw_robustness(path, rows, names, m, n, n_trials):
             ax.set_xticklabels(['∞' if not math.isfinite(t) else f'{t:g}' for t in ticks])
             ax.minorticks_off()
         ax.set_ylim(-3, 103)
-        ax.legend(loc='lower left')
     axes[0, 0].set_ylabel('success rate (%)')
+    style.legend_below(fig, axes[0])
     fig.suptitle(f'robustness at m = {m}, n = {n}, {n_trials} trials per point', fontsize=9)
     style.save(fig, path)

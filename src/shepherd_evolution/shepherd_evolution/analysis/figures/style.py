@@ -44,6 +44,23 @@ def pyplot():
     return plt
 
 
+def legend_beside(ax, **kw):
+    """Put the legend of `ax` to the right of its axes, clear of the data."""
+    return ax.legend(loc='upper left', bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, **kw)
+
+
+def legend_below(fig, axes, **kw):
+    """Draw one legend for the lines of every axes below the figure, clear of the data."""
+    handles, labels = {}, []
+    for ax in axes:
+        for h, label in zip(*ax.get_legend_handles_labels()):
+            if label not in handles:
+                handles[label] = h
+                labels.append(label)
+    return fig.legend([handles[k] for k in labels], labels, loc='upper center',
+                      bbox_to_anchor=(0.5, 0.0), ncol=min(4, len(labels)), **kw)
+
+
 def save(fig, path) -> None:
     """Write a figure and close it."""
     fig.savefig(path)
