@@ -5,7 +5,7 @@
 Run it only as the child of `unshare -n` (it refuses otherwise): the namespace has nothing
 but loopback, so every Ray process binds 127.0.0.1 and no traffic leaves the machine. It
 brings loopback up, writes a token to DIR/auth_token (token authentication on), starts a
-head and a worker node with `ray start --num-cpus=1` (session files under DIR), then runs
+head and a worker node with `ray start --num-cpus=1` (Ray's temporary files under DIR), then runs
 each command of COMMANDS.json (a list of {"args": [...], "env": {...}, "kill_worker_after":
 N}; env entries with a null value are removed) as
 `shepherd ARGS --cluster auto`; with kill_worker_after N it SIGKILLs the worker node's

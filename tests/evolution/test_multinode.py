@@ -44,7 +44,7 @@ pytestmark = pytest.mark.skipif(REFUSED is not None, reason=REFUSED or '')
 
 
 @pytest.fixture(scope='module')
-def session():
+def netns_run():
     """One namespace cluster for the module: an evaluate on fresh workers, an evolve, an
     evolve with a kill."""
     root = Path(tempfile.mkdtemp(prefix='rns', dir='/tmp'))    # short Unix socket paths
@@ -85,15 +85,15 @@ def _shares(stdout: str) -> list[int]:
     return [int(n) for n in re.findall(r': (\d+) = \d+ % of the trials', line)]
 
 
-def test_no_ray_process_outlives_the_namespace(session):
-    assert session['leftover'] == 0
+def test_no_ray_process_outlives_the_namespace(netns_run):
+    assert netns_run['leftover'] == 0
 
 
-def test_evolve_on_two_nodes_equals_in_process_and_spreads_evenly(session, reference):
-    run = session['commands'][1]
+def test_evolve_on_two_nodes_equals_in_process_and_spreads_evenly(netns_run, reference):
+    run = netns_run['commands'][1]
     assert run['returncode'] == 0, run['stderr'][-2000:]
     ref = reference
-    got = session['root'] / 'even'
+    got = netns_run['root'] / 'even'
     assert logs(got) == logs(ref)
     assert (got / 'post_evaluation.csv').read_text() == (ref / 'post_evaluation.csv').read_text()
     shares = _shares(run['stdout'])
@@ -102,8 +102,8 @@ def test_evolve_on_two_nodes_equals_in_process_and_spreads_evenly(session, refer
         assert 0.375 <= n / sum(shares) <= 0.625, run['stdout']
 
 
-def test_tasks_on_a_ray_start_cluster_run_at_the_commands_priority(session):
-    run = session['commands'][0]
+def test_tasks_on_a_ray_start_cluster_run_at_the_commands_priority(netns_run):
+    run = netns_run['commands'][0]
     assert run['returncode'] == 0, run['stderr'][-2000:]
     nice = json.loads(run['stdout'])['cluster']['nice_per_node']
     assert len(nice) == 2
@@ -116,12 +116,12 @@ def test_tasks_on_a_ray_start_cluster_run_at_the_commands_priority(session):
         assert 'run at nice 15' in run['stderr']
 
 
-def test_a_worker_node_killed_mid_run_leaves_the_result_unchanged(session, reference):
-    run = session['commands'][2]
+def test_a_worker_node_killed_mid_run_leaves_the_result_unchanged(netns_run, reference):
+    run = netns_run['commands'][2]
     assert run.get('killed', 0) > 0
     assert run['returncode'] == 0, run['stderr'][-2000:]
     ref = reference
-    got = session['root'] / 'killed'
+    got = netns_run['root'] / 'killed'
     assert logs(got) == logs(ref)
     assert (got / 'post_evaluation.csv').read_text() == (ref / 'post_evaluation.csv').read_text()
     ray_lines = [ln for ln in run['stderr'].splitlines() if ln.strip()]
@@ -134,8 +134,8 @@ def test_a_worker_node_killed_mid_run_leaves_the_result_unchanged(session, refer
         'RAY_AUTH_TOKEN)'),
     (5, '--task-cpus 2: no node has 2 CPUs; the largest has 1'),
 ])
-def test_a_missing_or_wrong_token_and_too_many_task_cpus_give_one_line(session, index, words):
-    run = session['commands'][index]
+def test_a_missing_or_wrong_token_and_too_many_task_cpus_give_one_line(netns_run, index, words):
+    run = netns_run['commands'][index]
     assert run['returncode'] == 2, run['stderr'][-2000:]
     ours = [ln for ln in run['stderr'].splitlines() if ln.startswith('shepherd evaluate:')]
     assert len(ours) == 1 and words in ours[0], run['stderr']

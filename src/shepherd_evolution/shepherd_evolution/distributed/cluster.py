@@ -189,7 +189,7 @@ def connect(address: str, *, num_cpus: int | None = None, temp_dir: str | None =
 def _check_auto(ray) -> str | None:
     """Return the head's GCS address of `auto` (None: Ray will resolve it itself).
 
-    Fail fast when it resolves to nothing or to a dead head (a stale session file).
+    Fail fast when it resolves to nothing or to a dead head (a stale address file of Ray's).
     """
     try:
         from ray._private.services import canonicalize_bootstrap_address_or_die
