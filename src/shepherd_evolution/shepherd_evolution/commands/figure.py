@@ -14,6 +14,9 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from ..analysis.figures.common import cluster_summary
-    status = figure_module(args.figure).run(args)
-    cluster_summary(args)
+    from ..analysis.figures.options import options_for
+    module = figure_module(args.figure)
+    opts = options_for(module, args)          # below here only the frozen options travel
+    status = module.run(opts)
+    cluster_summary(opts)
     return status

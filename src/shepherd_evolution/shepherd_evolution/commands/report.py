@@ -198,8 +198,10 @@ def run_figure(name: str, argv: list[str]) -> int:
         raise ConfigError(f'figure {name}: the report built invalid options {argv}') from None
     args.figure = name
     from ..analysis.figures.common import cluster_summary
-    status = mod.run(args) or 0
-    cluster_summary(args)
+    from ..analysis.figures.options import options_for
+    opts = options_for(mod, args)
+    status = mod.run(opts) or 0
+    cluster_summary(opts)
     return status
 
 

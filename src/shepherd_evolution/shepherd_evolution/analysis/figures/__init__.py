@@ -1,8 +1,11 @@
 """One module per figure of the paper: `fig_<name>.py`.
 
-Each module defines `DESCRIPTION` (one line), `add_arguments(parser)` and
-`run(args) -> int`, and imports heavy packages inside `run` only. Expensive simulation
-data is cached under the output directory (`paths.py`) so plots can be redrawn for free.
+Each module defines `DESCRIPTION` (one line), `add_arguments(parser)`, `Options` (a frozen
+dataclass of its options, options.py: the command parses the Namespace into it once) and
+`run(opts) -> int`, and imports heavy packages inside `run` only. A module may define
+`check(res)`: the claims the report checks against its CSVs (claims.py). Expensive
+simulation data is cached under the output directory (`paths.py`) so plots can be redrawn
+for free.
 """
 from __future__ import annotations
 

@@ -8,6 +8,7 @@ import time
 
 from shepherd_sim.errors import ConfigError
 
+from .options import FigureOptions
 from .paths import data_dir, figures_dir
 from ...scenario_args import add_scenario_arguments, scenario_from_args
 
@@ -20,6 +21,7 @@ def add_common_arguments(parser, *, trials: int, quick_trials: int, controller: 
 
     Also the cluster options --cluster, --task-cpus and --chunk.
     """
+    from .options import add_engine_argument
     parser.add_argument('--quick', action='store_true',
                         help=f'small, fast version ({quick_trials} trials per point and coarser '
                              'grids unless given)')
@@ -33,8 +35,7 @@ def add_common_arguments(parser, *, trials: int, quick_trials: int, controller: 
                         help='base seed; every point uses the same trial seeds (default: 1)')
     parser.add_argument('--jobs', type=int, default=None,
                         help='threads (fast) or processes (pymunk); default: all cores')
-    parser.add_argument('--engine', choices=('fast', 'pymunk'), default='fast',
-                        help='simulation engine (default: fast)')
+    add_engine_argument(parser)
     parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')
     if controller is not None:
         parser.add_argument('--controller', default=None, metavar='NAME|FILE',
@@ -46,20 +47,21 @@ def add_common_arguments(parser, *, trials: int, quick_trials: int, controller: 
     parser.set_defaults(_trials=(trials, quick_trials), _controller=controller)
 
 
-def trials(args) -> int:
-    full, quick = args._trials
-    n = args.trials if args.trials is not None else (quick if args.quick else full)
+def trials(opts: FigureOptions) -> int:
+    full, quick = opts.default_trials
+    n = opts.trials if opts.trials is not None else (quick if opts.quick else full)
     if n < 1:
         raise ConfigError(f'--trials={n} must be >= 1')
-    if args.jobs is not None and args.jobs < 1:
-        raise ConfigError(f'--jobs={args.jobs} must be >= 1')
+    if opts.jobs is not None and opts.jobs < 1:
+        raise ConfigError(f'--jobs={opts.jobs} must be >= 1')
     return n
 
 
-def controller(args, spec: str | None = None):
+def controller(opts: FigureOptions, spec: str | None = None):
     """Load the controller of `spec`, else of --controller, else the figure's default."""
     from shepherd_controller.presets import load_controller, preset_names
-    name = spec or getattr(args, 'controller', None) or args._controller
+    given = opts.controller if isinstance(opts.controller, str) else None
+    name = spec or given or opts.default_controller
     if name == EXTENDED and EXTENDED not in preset_names():
         raise ConfigError(f'the {EXTENDED!r} 6-state preset is not shipped yet; pass '
                           '--controller FILE.yaml with a 6-state controller')
@@ -71,19 +73,19 @@ def has_extended() -> bool:
     return EXTENDED in preset_names()
 
 
-def forbid(args, figure: str, options: tuple[str, ...]) -> None:
+def forbid(opts: FigureOptions, figure: str, options: tuple[str, ...]) -> None:
     """Reject scenario options that the figure sweeps itself."""
     for opt in options:
-        if getattr(args, opt.lstrip('-').replace('-', '_'), None) is not None:
+        if getattr(opts.scenario, opt.lstrip('-').replace('-', '_'), None) is not None:
             raise ConfigError(f'figure {figure} sets {opt} itself; leave it out')
 
 
-def scenario(args, sensor_states: int | None):
-    return scenario_from_args(args, sensor_states=sensor_states)
+def scenario(opts: FigureOptions, sensor_states: int | None):
+    return scenario_from_args(opts.scenario, sensor_states=sensor_states)
 
 
-def out_dir(args) -> Path:
-    out = Path(args.out) if args.out else figures_dir()
+def out_dir(opts: FigureOptions) -> Path:
+    out = opts.out or figures_dir()
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -91,36 +93,35 @@ def out_dir(args) -> Path:
     return out
 
 
-def cache_dir(args) -> Path:
-    if getattr(args, 'cache', None):
-        d = Path(args.cache)
+def cache_dir(opts: FigureOptions) -> Path:
+    if opts.cache:
         try:
-            d.mkdir(parents=True, exist_ok=True)
+            opts.cache.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise ConfigError(f'cannot create cache folder {str(d)!r}: {exc.strerror}') from None
-        return d
-    return data_dir(out_dir(args))
+            raise ConfigError(f'cannot create cache folder {str(opts.cache)!r}: '
+                              f'{exc.strerror}') from None
+        return opts.cache
+    return data_dir(out_dir(opts))
 
 
-def engine(args):
+def engine(opts: FigureOptions):
     """Return the ClusterEngine of --cluster (connected once per command), or None."""
-    from ...distributed.cluster import ClusterOptions, check_options, cluster_engine
-    opts = ClusterOptions.from_args(args)
-    if opts.address is None:
-        check_options(opts)
+    from ...distributed.cluster import check_options, cluster_engine
+    if opts.cluster.address is None:
+        check_options(opts.cluster)
         return None
-    if getattr(args, '_cluster_engine', None) is None:
-        args._cluster_engine = cluster_engine(opts, args.engine)
-    return args._cluster_engine
+    if opts.runtime.cluster_engine is None:
+        opts.runtime.cluster_engine = cluster_engine(opts.cluster, opts.engine)
+    return opts.runtime.cluster_engine
 
 
-def sweep(args, name: str, n_trials: int):
+def sweep(opts: FigureOptions, name: str, n_trials: int):
     """Make a Sweep with the trial seeds of --seed, shared by every cell."""
     from shepherd_sim.seeding import trial_seeds
     from ..sweep import Sweep
-    return Sweep(name, cache_dir(args), seeds=trial_seeds(args.seed, n_trials),
-                 engine_name=args.engine, jobs=args.jobs, engine=engine(args),
-                 progress=not args.no_progress)
+    return Sweep(name, cache_dir(opts), seeds=trial_seeds(opts.seed, n_trials),
+                 engine_name=opts.engine, jobs=opts.jobs, engine=engine(opts),
+                 progress=opts.progress)
 
 
 def write_csv(path, rows: list[dict], columns: list[str] | None = None) -> None:
@@ -163,8 +164,9 @@ def done(path, started: float, extra: str = '') -> None:
     print(f'wrote {path}{" " + extra if extra else ""} ({time.perf_counter() - started:.1f} s)')
 
 
-def cluster_summary(args) -> None:
+def cluster_summary(opts) -> None:
     """Print the final line of a figure run with --cluster: trials per node, wall time."""
-    eng = getattr(args, '_cluster_engine', None)
+    runtime = getattr(opts, 'runtime', None)
+    eng = runtime.cluster_engine if runtime is not None else None
     if eng is not None and eng.stats.total:
         print(eng.summary())

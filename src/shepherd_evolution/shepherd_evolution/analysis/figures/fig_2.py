@@ -9,6 +9,8 @@ were stopped early count for the generations they finished.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 DESCRIPTION = 'Fig. 2: best fitness per generation, median and mean over runs, min-max envelope'
 
 
@@ -19,6 +21,19 @@ def add_arguments(parser):
                              'to the same name with .csv (default: figures/out/fig_2.png)')
     parser.add_argument('--linear', action='store_true',
                         help='linear fitness axis (default: logarithmic)')
+
+
+@dataclass(frozen=True)
+class Options:
+    """The options of `shepherd figure 2`, parsed once at the command boundary."""
+
+    run_dir: str
+    out: str | None = None
+    linear: bool = False
+
+    @classmethod
+    def from_args(cls, args) -> 'Options':
+        return cls(args.run_dir, args.out, args.linear)
 
 
 def load_logs(run_dir) -> dict:
@@ -66,13 +81,13 @@ def dynamics(runs: dict) -> list[dict]:
     return out
 
 
-def _paths(args):
+def _paths(opts: Options):
     from pathlib import Path
 
     from shepherd_sim.errors import ConfigError
 
     from .paths import figures_dir
-    out = Path(args.out) if args.out else figures_dir() / 'fig_2.png'
+    out = Path(opts.out) if opts.out else figures_dir() / 'fig_2.png'
     if out.suffix.lower() != '.png':
         out = out / 'fig_2.png'
     try:
@@ -112,16 +127,16 @@ def draw(rows: list[dict], runs: int, png, linear: bool = False) -> None:
 COLUMNS = ['generation', 'runs', 'best_mean', 'best_min', 'best_max', 'best_median']
 
 
-def run(args) -> int:
+def run(opts: Options) -> int:
     import time
 
     from . import common
     t0 = time.perf_counter()
-    runs = load_logs(args.run_dir)
+    runs = load_logs(opts.run_dir)
     rows = dynamics(runs)
-    png, csv = _paths(args)
+    png, csv = _paths(opts)
     common.write_csv(csv, rows, COLUMNS)
-    draw(rows, len(runs), png, args.linear)
+    draw(rows, len(runs), png, opts.linear)
     last = rows[-1]
     where = (f'median of {last["runs"]} runs, range {last["best_min"]:.4g}..'
              f'{last["best_max"]:.4g}' if last['runs'] > 1 else '1 run')

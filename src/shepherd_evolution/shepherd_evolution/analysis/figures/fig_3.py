@@ -1,6 +1,8 @@
 """Fig. 3: snapshots of 10 shepherds gathering 20 sheep and moving them to the goal."""
 from __future__ import annotations
 
+from .snapshots import SnapshotOptions as Options
+
 DESCRIPTION = 'Fig. 3: snapshot sequence of one trial with the Table 1 controller (m=10, n=20)'
 
 
@@ -10,7 +12,7 @@ def add_arguments(parser):
     snapshots.add_snapshot_arguments(parser)
 
 
-def run(args) -> int:
+def run(opts: Options) -> int:
     from shepherd_sim import paper
     from . import snapshots
-    return snapshots.run_figure(args, '3', paper.N_SHEEP)
+    return snapshots.run_figure(opts, '3', paper.N_SHEEP)

@@ -1,7 +1,20 @@
 """Fig. 4: mean number of shepherds detecting each object type over time (100 trials)."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from .options import FigureOptions
+
 DESCRIPTION = 'Fig. 4: shepherds detecting nothing, sheep, shepherd, goal vs time (mean of trials)'
+
+
+@dataclass(frozen=True)
+class Options(FigureOptions):
+    """The options of `shepherd figure 4`."""
+
+    DESTS = {'bin_seconds': 'bin'}
+
+    bin_seconds: float = 1.0
 
 
 def add_arguments(parser):
@@ -11,7 +24,7 @@ def add_arguments(parser):
                         help='average the counts over bins of this many seconds (default: 1)')
 
 
-def run(args) -> int:
+def run(opts: Options) -> int:
     import time
 
     import numpy as np
@@ -21,17 +34,18 @@ def run(args) -> int:
     from . import common, style
     from ..sweep import Cell
     t0 = time.perf_counter()
-    n = common.trials(args)
-    ctrl = common.controller(args)
-    scn = common.scenario(args, ctrl.sensor_states)
+    n = common.trials(opts)
+    ctrl = common.controller(opts)
+    scn = common.scenario(opts, ctrl.sensor_states)
     period = scn.world.control_period
-    per_bin = int(round(args.bin / period))
+    per_bin = int(round(opts.bin_seconds / period))
     if per_bin < 1:
-        raise ConfigError(f'--bin={args.bin} must be at least one control period ({period} s)')
+        raise ConfigError(f'--bin={opts.bin_seconds} must be at least one control period '
+                          f'({period} s)')
     cell = Cell(key=f'{ctrl.name or "controller"}/counts', scenario=scn,
                 controller=tuple(ctrl.values), counts=True,
                 meta={'controller': ctrl.name})
-    res = common.sweep(args, 'fig4', n).run([cell])[cell.key]
+    res = common.sweep(opts, 'fig4', n).run([cell])[cell.key]
     counts = np.asarray(res.counts_mean, float)            # (T, S)
     T, S = counts.shape
     nb = T // per_bin
@@ -40,7 +54,7 @@ def run(args) -> int:
     names = list(paper.READING_NAMES[:S])
     rows = [{'time_s': float(ti), **{k: float(v) for k, v in zip(names, row)}}
             for ti, row in zip(t, binned)]
-    out = common.out_dir(args)
+    out = common.out_dir(opts)
     common.write_csv(out / 'fig_4.csv', rows, ['time_s'] + names)
 
     plt = style.pyplot()

@@ -1,6 +1,10 @@
 """Fig. 5: success rate vs false-negative sensor noise p, on all readings and on each type."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from .options import FigureOptions
+
 DESCRIPTION = 'Fig. 5: noise analysis, success rate vs noise p on all readings and on each type'
 CURVES = ('all', 'sheep', 'shepherd', 'goal')     # which readings the noise applies to
 CURVE_COLOURS = {'all': 'black', 'sheep': 'tab:red', 'shepherd': 'tab:green',
@@ -8,6 +12,14 @@ CURVE_COLOURS = {'all': 'black', 'sheep': 'tab:red', 'shepherd': 'tab:green',
 QUICK_LEVELS = (0.0, 0.3, 0.5, 0.7, 1.0)      # keep 0.3 and 0.5 (the paper's statements)
 COLUMNS = ['noise_on', 'p', 'trials', 'success_mean', 'success_std', 'fitness_mean',
            'fitness_std']
+
+
+@dataclass(frozen=True)
+class Options(FigureOptions):
+    """The options of `shepherd figure 5`."""
+
+    levels: str | None = None
+    curves: str = ','.join(CURVES)
 
 
 def add_arguments(parser):
@@ -40,7 +52,7 @@ def key_of(on, p):
     return 'p=0.000' if p == 0 else f'{on}/p={p:.3f}'
 
 
-def run(args) -> int:
+def run(opts: Options) -> int:
     import time
 
     from shepherd_sim import paper
@@ -48,22 +60,22 @@ def run(args) -> int:
 
     from . import common
     t0 = time.perf_counter()
-    common.forbid(args, '5', ('--noise', '--noise-on'))
-    n = common.trials(args)
-    ctrl = common.controller(args)
-    scn = common.scenario(args, ctrl.sensor_states)
-    levels = common.grid(args.levels, QUICK_LEVELS if args.quick else paper.NOISE_LEVELS, float,
+    common.forbid(opts, '5', ('--noise', '--noise-on'))
+    n = common.trials(opts)
+    ctrl = common.controller(opts)
+    scn = common.scenario(opts, ctrl.sensor_states)
+    levels = common.grid(opts.levels, QUICK_LEVELS if opts.quick else paper.NOISE_LEVELS, float,
                          '--levels')
     if any(not 0 <= p <= 1 for p in levels):
-        raise ConfigError(f'--levels must lie within 0..1, got {args.levels}')
-    curves = common.grid(args.curves, CURVES, str, '--curves')
+        raise ConfigError(f'--levels must lie within 0..1, got {opts.levels}')
+    curves = common.grid(opts.curves, CURVES, str, '--curves')
     bad = [c for c in curves if c not in CURVES]
     if bad:
         raise ConfigError(f'--curves: {bad[0]!r} is not one of {", ".join(CURVES)}')
-    res = common.sweep(args, 'fig5', n).run(cells(scn, ctrl, levels, curves))
+    res = common.sweep(opts, 'fig5', n).run(cells(scn, ctrl, levels, curves))
     rows = [{**res[key_of(on, p)].row(), 'noise_on': on, 'p': float(p)}
             for on in curves for p in levels]
-    out = common.out_dir(args)
+    out = common.out_dir(opts)
     common.write_csv(out / 'fig_5.csv', rows, COLUMNS)
 
     draw(rows, curves, f'{ctrl.name or "controller"}, m = {scn.n_shepherds}, '

@@ -1,11 +1,23 @@
 """Fig. 6: sensitivity, each controller parameter swept over [-1, 1], the others unchanged."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from .options import FigureOptions
+
 DESCRIPTION = 'Fig. 6: sensitivity analysis, success rate with one parameter swept over [-1, 1]'
 QUICK_STEP = 0.5
 BASE = 'unchanged'
 COLUMNS = ['param', 'value', 'trials', 'success_mean', 'success_std', 'fitness_mean',
            'fitness_std']
+
+
+@dataclass(frozen=True)
+class Options(FigureOptions):
+    """The options of `shepherd figure 6`."""
+
+    step: float | None = None
+    params: str | None = None
 
 
 def add_arguments(parser):
@@ -46,7 +58,7 @@ def cells(scn, ctrl, params, grid):
     return out
 
 
-def run(args) -> int:
+def run(opts: Options) -> int:
     import time
 
     import numpy as np
@@ -56,21 +68,21 @@ def run(args) -> int:
 
     from . import common, style
     t0 = time.perf_counter()
-    n = common.trials(args)
-    ctrl = common.controller(args)
-    scn = common.scenario(args, ctrl.sensor_states)
-    step = args.step if args.step is not None else \
-        (QUICK_STEP if args.quick else paper.SENSITIVITY_STEP)
+    n = common.trials(opts)
+    ctrl = common.controller(opts)
+    scn = common.scenario(opts, ctrl.sensor_states)
+    step = opts.step if opts.step is not None else \
+        (QUICK_STEP if opts.quick else paper.SENSITIVITY_STEP)
     grid = values(step)
     names = [label(i) for i in range(len(ctrl.values))]
-    chosen = common.grid(args.params, names, str, '--params')
+    chosen = common.grid(opts.params, names, str, '--params')
     bad = [p for p in chosen if p not in names]
     if bad:
         raise ConfigError(f'--params: {bad[0]!r} is not one of {", ".join(names)}')
     params = [names.index(p) for p in chosen]
-    res = common.sweep(args, 'fig6', n).run(cells(scn, ctrl, params, grid))
+    res = common.sweep(opts, 'fig6', n).run(cells(scn, ctrl, params, grid))
     rows = [r.row() for r in res.values()]
-    out = common.out_dir(args)
+    out = common.out_dir(opts)
     common.write_csv(out / 'fig_6.csv', rows, COLUMNS)
 
     heat = np.array([[100 * res[key_of(names[i], v)].mean for i in params] for v in grid])

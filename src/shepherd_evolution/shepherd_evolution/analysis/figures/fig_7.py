@@ -1,6 +1,10 @@
 """Fig. 7: scalability, success rate over numbers of shepherds m and sheep n, per controller."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from .options import FigureOptions
+
 DESCRIPTION = 'Fig. 7: scalability heatmaps over m shepherds x n sheep, 4-state and extended'
 QUICK_SHEPHERDS = (5, 10, 20)
 QUICK_SHEEP = (10, 50, 90)        # n > 70 with m = 10: the paper's limit of (a)
@@ -8,6 +12,14 @@ PANEL_PRESETS = {4: 'table1', 6: 'extended'}     # (a) 4-state sensor, (b) 6-sta
 PRESET_LABELS = {'table1': 'Table 1', 'extended': 'extended'}
 COLUMNS = ['panel', 'controller', 'sensor_states', 'm', 'n', 'trials', 'success_mean',
            'success_std', 'fitness_mean', 'fitness_std']
+
+
+@dataclass(frozen=True)
+class Options(FigureOptions):
+    """The options of `shepherd figure 7`; `controller` is a tuple, one spec per panel."""
+
+    shepherds_grid: str | None = None
+    sheep_grid: str | None = None
 
 
 def add_arguments(parser):
@@ -24,19 +36,19 @@ def add_arguments(parser):
                              f'{",".join(map(str, QUICK_SHEEP))})')
 
 
-def panels(args):
+def panels(opts: Options):
     """[(tag, controller)] for the panels asked for."""
     from pathlib import Path
     from . import common
-    if args.controller:
-        specs = list(args.controller)
-    elif args.sensor is not None:
-        specs = [PANEL_PRESETS[args.sensor]]
+    if opts.controller:
+        specs = list(opts.controller)
+    elif opts.scenario.sensor is not None:
+        specs = [PANEL_PRESETS[opts.scenario.sensor]]
     else:
         specs = [PANEL_PRESETS[4], PANEL_PRESETS[6]]
     out, tags = [], set()
     for spec in specs:
-        ctrl = common.controller(args, spec)
+        ctrl = common.controller(opts, spec)
         tag = ctrl.name or Path(spec).stem
         while tag in tags:
             tag += '_'
@@ -100,7 +112,7 @@ def key_of(tag, m, n):
     return f'{tag}/m={m}/n={n}'
 
 
-def run(args) -> int:
+def run(opts: Options) -> int:
     import time
 
     from shepherd_sim import paper
@@ -109,28 +121,28 @@ def run(args) -> int:
     from . import common
     from ..sweep import Cell
     t0 = time.perf_counter()
-    common.forbid(args, '7', ('--shepherds', '--sheep'))
-    n_trials = common.trials(args)
-    ms = common.grid(args.shepherds_grid, QUICK_SHEPHERDS if args.quick else
+    common.forbid(opts, '7', ('--shepherds', '--sheep'))
+    n_trials = common.trials(opts)
+    ms = common.grid(opts.shepherds_grid, QUICK_SHEPHERDS if opts.quick else
                      paper.SCALABILITY_SHEPHERDS, int, '--shepherds-grid')
-    ns = common.grid(args.sheep_grid, QUICK_SHEEP if args.quick else paper.SCALABILITY_SHEEP,
+    ns = common.grid(opts.sheep_grid, QUICK_SHEEP if opts.quick else paper.SCALABILITY_SHEEP,
                      int, '--sheep-grid')
     if min(ms) < 1 or min(ns) < 1:
         raise ConfigError('--shepherds-grid and --sheep-grid need counts >= 1')
-    chosen = panels(args)
+    chosen = panels(opts)
     cells = []
     for tag, ctrl in chosen:
-        scn = common.scenario(args, ctrl.sensor_states)
+        scn = common.scenario(opts, ctrl.sensor_states)
         cells += [Cell(key=key_of(tag, m, n), scenario=scn.replace(n_shepherds=m, n_sheep=n),
                        controller=tuple(ctrl.values),
                        meta={'controller': tag, 'sensor_states': ctrl.sensor_states,
                              'm': m, 'n': n})
                   for m in ms for n in ns]
-    res = common.sweep(args, 'fig7', n_trials).run(cells)
+    res = common.sweep(opts, 'fig7', n_trials).run(cells)
     rows = []
     for letter, (tag, _) in zip(panel_letters([c.sensor_states for _, c in chosen]), chosen):
         rows += [{**res[key_of(tag, m, n)].row(), 'panel': letter} for m in ms for n in ns]
-    out = common.out_dir(args)
+    out = common.out_dir(opts)
     common.write_csv(out / 'fig_7.csv', rows, COLUMNS)
     draw(rows, out / 'fig_7.png')
     common.done(out / 'fig_7.png', t0)

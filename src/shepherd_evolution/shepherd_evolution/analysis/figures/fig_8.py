@@ -1,6 +1,8 @@
 """Fig. 8: snapshots of 10 shepherds with the extended (6-state) controller and 100 sheep."""
 from __future__ import annotations
 
+from .snapshots import SnapshotOptions as Options
+
 DESCRIPTION = 'Fig. 8: snapshot sequence of one trial with the extended controller (m=10, n=100)'
 SHEEP = 100       # Fig. 8 caption: 100 sheep
 
@@ -11,6 +13,6 @@ def add_arguments(parser):
     snapshots.add_snapshot_arguments(parser)
 
 
-def run(args) -> int:
+def run(opts: Options) -> int:
     from . import snapshots
-    return snapshots.run_figure(args, '8', SHEEP)
+    return snapshots.run_figure(opts, '8', SHEEP)

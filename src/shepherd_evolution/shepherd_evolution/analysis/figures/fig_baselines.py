@@ -8,6 +8,10 @@ analysis/baselines.py holds the cells and the definitions.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from .options import FigureOptions
+
 DESCRIPTION = ("baselines: Table 1 and the extended controller vs Strömbom's dog and its "
                'multi-dog variant (success, time to deliver, robustness, needs)')
 QUICK_M = (1, 10)
@@ -15,6 +19,20 @@ QUICK_N = (10, 20)
 QUICK_LEVELS = (0.0, 0.3, 0.6)
 QUICK_SIGMAS = (0.0, 5.0)
 QUICK_RANGES = (float('inf'), 0.5)
+
+
+@dataclass(frozen=True)
+class Options(FigureOptions):
+    """The options of `shepherd figure baselines`."""
+
+    controllers: str = ''
+    grid_m: str | None = None
+    grid_n: str | None = None
+    levels: str | None = None
+    sigmas: str | None = None
+    ranges: str | None = None
+    part: str = 'all'
+    cached_only: bool = False
 
 
 def add_arguments(parser):
@@ -45,7 +63,7 @@ def add_arguments(parser):
                              'missing ones listed (and left empty)')
 
 
-def _options(args):
+def _options(opts: Options):
     import math
 
     from shepherd_sim import paper
@@ -53,47 +71,47 @@ def _options(args):
 
     from .. import baselines as b
     from . import common
-    common.forbid(args, 'baselines', ('--noise', '--noise-on', '--sensor'))
-    names = common.grid(args.controllers, b.CONTROLLERS, str, '--controllers')
-    ms = common.grid(args.grid_m, QUICK_M if args.quick else b.GRID_M, int, '--grid-m')
-    ns = common.grid(args.grid_n, QUICK_N if args.quick else b.GRID_N, int, '--grid-n')
+    common.forbid(opts, 'baselines', ('--noise', '--noise-on', '--sensor'))
+    names = common.grid(opts.controllers, b.CONTROLLERS, str, '--controllers')
+    ms = common.grid(opts.grid_m, QUICK_M if opts.quick else b.GRID_M, int, '--grid-m')
+    ns = common.grid(opts.grid_n, QUICK_N if opts.quick else b.GRID_N, int, '--grid-n')
     if min(ms) < 1 or min(ns) < 1:
         raise ConfigError(f'--grid-m and --grid-n must be >= 1, got {ms} and {ns}')
-    levels = common.grid(args.levels, QUICK_LEVELS if args.quick else paper.NOISE_LEVELS,
+    levels = common.grid(opts.levels, QUICK_LEVELS if opts.quick else paper.NOISE_LEVELS,
                          float, '--levels')
     if any(not 0 <= p <= 1 for p in levels):
-        raise ConfigError(f'--levels must lie within 0..1, got {args.levels}')
-    sigmas = common.grid(args.sigmas, QUICK_SIGMAS if args.quick else b.SIGMAS_CM, float,
+        raise ConfigError(f'--levels must lie within 0..1, got {opts.levels}')
+    sigmas = common.grid(opts.sigmas, QUICK_SIGMAS if opts.quick else b.SIGMAS_CM, float,
                          '--sigmas')
     if any(not 0 <= s < math.inf for s in sigmas):
-        raise ConfigError(f'--sigmas must be >= 0 cm, got {args.sigmas}')
-    ranges = common.grid(args.ranges, QUICK_RANGES if args.quick else b.RANGES_M, float,
+        raise ConfigError(f'--sigmas must be >= 0 cm, got {opts.sigmas}')
+    ranges = common.grid(opts.ranges, QUICK_RANGES if opts.quick else b.RANGES_M, float,
                          '--ranges')
     if any(not r > 0 for r in ranges):
-        raise ConfigError(f'--ranges must be > 0 m, got {args.ranges}')
+        raise ConfigError(f'--ranges must be > 0 m, got {opts.ranges}')
     return names, ms, ns, levels, sigmas, ranges
 
 
-def run(args) -> int:
+def run(opts: Options) -> int:
     import time
 
     from .. import baselines as b
     from . import common
     t0 = time.perf_counter()
-    n_trials = common.trials(args)
-    names, ms, ns, levels, sigmas, ranges = _options(args)
-    controllers = {name: common.controller(args, name) for name in names}
-    base = common.scenario(args, None)
+    n_trials = common.trials(opts)
+    names, ms, ns, levels, sigmas, ranges = _options(opts)
+    controllers = {name: common.controller(opts, name) for name in names}
+    base = common.scenario(opts, None)
     m0, n0 = base.n_shepherds, base.n_sheep
     cells = []
-    if args.part in ('all', 'grid'):
+    if opts.part in ('all', 'grid'):
         cells += b.grid_cells(base, controllers, [(m, n) for m in ms for n in ns])
-    if args.part in ('all', 'robustness'):
+    if opts.part in ('all', 'robustness'):
         seen = {c.key for c in cells}
         cells += [c for c in b.robust_cells(base, controllers, m0, n0, levels, sigmas, ranges)
                   if c.key not in seen and not seen.add(c.key)]
-    sweep = common.sweep(args, 'baselines', n_trials)
-    if args.cached_only:
+    sweep = common.sweep(opts, 'baselines', n_trials)
+    if opts.cached_only:
         res = {c.key: sweep.load(c) for c in cells}
         missing = [k for k, r in res.items() if r is None]
         print(f'{len(cells) - len(missing)} of {len(cells)} cells cached; missing: '
@@ -102,15 +120,15 @@ def run(args) -> int:
         grid_cells = [c for c in cells if 'perturbation' not in c.meta]
         res = sweep.run(grid_cells)
         res.update(sweep.run([c for c in cells if 'perturbation' in c.meta]))
-    out = common.out_dir(args)
+    out = common.out_dir(opts)
     written = []
-    if args.part in ('all', 'grid'):
+    if opts.part in ('all', 'grid'):
         grid = [b.summary(res[b.grid_key(name, m, n)], {'controller': name, 'm': m, 'n': n})
                 for name in names for m in ms for n in ns]
         common.write_csv(out / 'baselines_grid.csv', grid, b.GRID_COLUMNS)
         draw_grid(out / 'baselines_grid.png', grid, names, ms, ns, n_trials, base.duration)
         written.append(out / 'baselines_grid.png')
-    if args.part in ('all', 'robustness'):
+    if opts.part in ('all', 'robustness'):
         robust = [b.summary(res[c.key], c.meta) for c in
                   b.robust_cells(base, controllers, m0, n0, levels, sigmas, ranges)]
         common.write_csv(out / 'baselines_robustness.csv', robust, b.ROBUST_COLUMNS)
@@ -119,8 +137,8 @@ def run(args) -> int:
     needs = [b.needs(name, m0, n0) for name in names]
     common.write_csv(out / 'baselines_needs.csv', needs, b.NEEDS_COLUMNS)
     (out / 'baselines_summary.md').write_text(b.markdown(
-        grid if args.part in ('all', 'grid') else [],
-        robust if args.part in ('all', 'robustness') else [], names))
+        grid if opts.part in ('all', 'grid') else [],
+        robust if opts.part in ('all', 'robustness') else [], names))
     for path in written:
         common.done(path, t0)
     return 0

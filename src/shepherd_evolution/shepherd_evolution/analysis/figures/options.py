@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, make_dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from shepherd_sim.errors import ConfigError
 
@@ -51,6 +51,8 @@ _NOT_OPTIONS = {'command', 'figure', '_trials', '_controller', 'no_progress', 'c
 class FigureOptions:
     """The options every simulated figure shares (common.add_common_arguments)."""
 
+    DESTS: ClassVar[dict[str, str]] = {}     # field -> the parser's dest, where they differ
+
     figure: str = ''
     quick: bool = False
     out: Path | None = None
@@ -86,8 +88,8 @@ class FigureOptions:
                 values[f.name] = getattr(args, '_controller', None)
             elif f.name == 'figure':
                 values[f.name] = getattr(args, 'figure', None) or ''
-            elif hasattr(args, f.name):
-                values[f.name] = _frozen(getattr(args, f.name))
+            elif hasattr(args, cls.DESTS.get(f.name, f.name)):
+                values[f.name] = _frozen(getattr(args, cls.DESTS.get(f.name, f.name)))
         for name in ('out', 'cache'):
             if values.get(name) is not None:
                 values[name] = Path(values[name])
