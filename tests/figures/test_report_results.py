@@ -65,7 +65,8 @@ def test_both_sections_and_every_paper_row_quotes_the_paper(shipped, paper):
         '<h2>This project&#x27;s claims</h2>')
     for moved in ('single shepherd', 'do not beat the computation-free'):   # ours, not theirs
         assert moved in mine and moved not in theirs
-    assert 'not in results/' not in page
+    awaited = {'scaling_mechanism'}        # read by Fig. 7's occlusion row once it is shipped
+    assert set(re.findall(r'not in results/: (\w+)', page)) <= awaited
 
 
 def test_every_shipped_figure_is_in_the_report(shipped):
@@ -168,3 +169,65 @@ def test_comparisons_follow_the_intervals():
     assert claims.not_above(claims.Rate(1.0, 1000), claims.Rate(0.2, 1000)) == claims.FAILS
     lo, hi = claims.Rate(0.0, 100).interval
     assert lo == 0.0 and 0.03 < hi < 0.04                    # Wilson: 3.7 % at 0 of 100
+
+
+MECHANISM = ['controller', 'n_sheep', 'n_shepherds', 'trials', 'success_1500s_mean',
+             'success_1500s_sem', 'success_3000s_mean', 'success_3000s_sem', 'ring_radius_m',
+             'ring_radius_sem', 'drift_cm_s', 'drift_sem', 'goal_visibility',
+             'pointing_fraction', 'spread_m', 'window_s', 'arrived_fraction']
+
+
+def write(path, header, rows):
+    import csv
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, 'w', newline='') as f:
+        csv.writer(f).writerows([header, *rows])
+
+
+def test_the_mechanism_and_deadline_studies_are_checked_when_shipped(tmp_path):
+    results = copy_results(tmp_path)
+    see = 'table1, goal seen through robots (diagnostic)'
+    write(results / 'figures' / 'scaling_mechanism' / 'scaling_mechanism.csv', MECHANISM, [
+        ['table1', 20, 10, 20, 1, 0, 1, 0, 0.40, 0.01, 1.32, 0.1, 0.90, 0.2, 0.12, 400, 1],
+        ['table1', 20, 13, 20, 0.658, 0.1, 1, 0, 0.60, 0.01, 0.2, 0.1, 0.90, 0.2, 0.2, 1400,
+         0.6],
+        ['table1', 20, 15, 20, 0, 0, 0, 0, 0.77, 0.01, 0.02, 0.01, 0.90, 0.2, 0.25, 2800, 0],
+        [see, 20, 15, 20, 0, 0, 0, 0, 0.8, 0.01, 0.02, 0.01, 0.95, 0.2, 0.25, 2800, 0]])
+    write(results / 'figures' / 'noise_deadline' / 'noise_deadline.csv',
+          ['noise_on', 'p', 'deadline_s', 'trials', 'success_mean'],
+          [['sheep', 0.5, 750, 100, 1.0], ['goal', 0.5, 750, 100, 0.49],
+           ['sheep', 0.7, 3000, 100, 0.7], ['goal', 0.7, 3000, 100, 1.0]])
+    out = tmp_path / 'out'
+    assert cli.main(['report', '--from-results', str(results), '--out', str(out)]) == 0
+    page = unescape((out / 'report.html').read_text())
+    occluded = re.search(r'the sight of the goal is occluded.*?</tr>', page)[0]
+    assert 'sees it 90 % of the time at m = 15 vs 90 % at m = 10' in occluded
+    assert 'results/figures/scaling_mechanism/scaling_mechanism.csv' in occluded
+    assert '✗ deviate' in occluded
+    mine = page.split("<h2>This project's claims</h2>")[1]
+    assert 'ring radius 0.77 m at m = 15 vs 0.40 m at m = 10' in mine
+    assert 'm = 13: success 66 %' in mine and '100 % (20 trials' in mine
+    assert '750 s: sheep 100 % vs goal 49 %; 3000 s: sheep 70 % vs goal 100 %' in mine
+    fig5 = re.search(r'cannot reliably detect the goal \(blue curve\).*?</tr>', page)[0]
+    assert 'by deadline: 750 s: sheep 100 % vs goal 49 %' in fig5
+    assert 'not in results/' not in page
+
+
+def test_a_low_trial_grid_does_not_claim_that_fig7_deviates(tmp_path):
+    write(tmp_path / 'fig_7.csv', ['panel', 'm', 'n', 'trials', 'success_mean'],
+          [['a', 10, n, 2, 1.0] for n in (10, 50, 90)])       # the --quick grid, 2 trials
+    row = next(c for c in claims.check_7(claims.Results.folder(tmp_path, preview=True))
+               if c.quote == ('Beyond this point, however, the performance', 'degrades.'))
+    assert row.verdict == claims.UNSHOWN and '100 % (2 trials' in row.ours
+    write(tmp_path / 'fig_7.csv', ['panel', 'm', 'n', 'trials', 'success_mean'],
+          [['a', 10, n, 200, 1.0] for n in (10, 50, 90)])
+    row = next(c for c in claims.check_7(claims.Results.folder(tmp_path))
+               if c.quote == ('Beyond this point, however, the performance', 'degrades.'))
+    assert row.verdict == claims.FAILS
+
+
+def test_a_preview_shows_no_deviation_without_a_rate(tmp_path):
+    write(tmp_path / 'fig_3.csv', ['time_s', 'in_goal_fraction'], [[0, 0.0], [20, 0.1]])
+    assert claims.check_3(claims.Results.folder(tmp_path))[0].verdict == claims.FAILS
+    assert claims.check_3(claims.Results.folder(tmp_path, preview=True))[0].verdict == \
+        claims.UNSHOWN

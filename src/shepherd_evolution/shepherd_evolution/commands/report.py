@@ -283,7 +283,8 @@ def simulate(opts: ReportOptions) -> int:
             failed += 1
             print(f'shepherd report: figure {name} failed: {error}', file=sys.stderr)
         check = claims.checks_of(name)
-        rows = tuple(check(claims.Results.folder(out))) if check and not error else ()
+        rows = tuple(check(claims.Results.folder(out, preview=opts.quick))) \
+            if check and not error else ()
         day = datetime.date.today().isoformat()
         blocks.append(Block(name=name, title=title, pictures=tuple(pictures(out, name)),
                             data=tuple(data_files(out, name)), command=cmd,

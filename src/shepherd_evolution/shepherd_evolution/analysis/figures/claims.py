@@ -58,19 +58,25 @@ class Results:
 
     def __init__(self, files: dict[str, list[Path]], *, base: Path | None = None,
                  missing: dict[str, list[str]] | None = None, absent: str = 'not run',
-                 labels: dict[Path, str] | None = None):
+                 labels: dict[Path, str] | None = None, preview: bool = False):
         self.files = {k: [Path(p) for p in v] for k, v in files.items() if v}
+        self.preview = preview            # a low-trial preview: no deviation without rates
         self.base = base
         self.labels = labels or {}        # path -> how a row names it
         self.missing = missing or {}      # stem -> names of the inputs that are not there
         self.absent = absent              # how a missing input is named: 'not in results/'
 
     @classmethod
-    def folder(cls, out) -> 'Results':
+    def folder(cls, out, preview: bool = False) -> 'Results':
         """Read the CSVs in one report folder, as a simulated report writes them."""
         out = Path(out)
         return cls({p.stem: [p] for p in sorted(out.glob('*.csv'))}, base=out,
-                   absent='not built in this report')
+                   absent='not built in this report', preview=preview)
+
+    def decided(self, ok, trials: int | None) -> str:
+        """Judge a check without a success rate; a preview never shows a deviation."""
+        verdict = decided(ok, trials)
+        return UNSHOWN if verdict == FAILS and self.preview else verdict
 
     def tables(self, stem) -> list[tuple[Path, list[dict]]]:
         return [(p, read_csv(p)) for p in self.files.get(stem, [])]
@@ -231,13 +237,13 @@ def check_2(res):
     out = [paper_claim(quote_rapid, 'Results',
                        f'best fitness {first:.2g} at generation 1 vs {g20:.2g} at generation '
                        f'20 ({who}; rapid: two decades or more)',
-                       decided(None if None in (first, g20) else g20 <= first / 100, None))]
+                       res.decided(None if None in (first, g20) else g20 <= first / 100, None))]
     if glast >= 40:
         out.append(paper_claim(
             quote_plateau, 'Results',
             f'best fitness {g20:.2g} at generation 20 vs {last:.2g} at generation {glast} '
             f'({who}; plateau: lower, by less than a decade)',
-            decided(last <= g20 and last >= g20 / 10, None)))
+            res.decided(last <= g20 and last >= g20 / 10, None)))
     else:
         out.append(paper_claim(quote_plateau, 'Results',
                                f'needs >= 40 generations; {res.name(path)} has {glast}',
@@ -264,7 +270,7 @@ def check_3(res):
                         'and sheep) towards the goal.', 'Behavioral Analysis',
                         f'{pct(final)} of the sheep in the goal region at the end of the trial '
                         f'vs the 90 % of a success; 90 % {_when(t90)} ({res.where("fig_3")}, '
-                        'one trial, as the figure)', decided(final >= 0.9, None))]
+                        'one trial, as the figure)', res.decided(final >= 0.9, None))]
 
 
 def _deliver_median(res, controller, m, n):
@@ -298,7 +304,7 @@ def check_8(res):
             'caption of Figure 8',
             f'{pct(final)} of the 100 sheep in the goal region at the end vs the 90 % of a '
             f'success; 90 % {_when(t90)} ({res.where("fig_8")}, one trial, as the figure)',
-            decided(final >= 0.9, None)))
+            res.decided(final >= 0.9, None)))
     quote = 'The process of herding 100 sheep takes about twice the time than herding 20 sheep.'
     t20 = _deliver_median(res, 'extended', 10, 20)
     t100 = _deliver_median(res, 'extended', 10, 100)
@@ -314,7 +320,7 @@ def check_8(res):
         return out
     ok, text = _ratio_claim(res, 'extended', t100, t20, source100)
     out.append(paper_claim(quote, 'Scalability Analysis', text,
-                           decided(ok, min(t100[1], t20[1]))))
+                           res.decided(ok, min(t100[1], t20[1]))))
     return out
 
 
@@ -340,17 +346,17 @@ def check_4(res):
     return [
         paper_claim('Shepherds most often detect nothing, followed by other shepherds.', section,
                     f'time-averaged shepherds per reading, the most: {listing} ({where})',
-                    decided(order[:2] == ['nothing', 'shepherd'], None)),
+                    res.decided(order[:2] == ['nothing', 'shepherd'], None)),
         paper_claim('The detection of sheep seems to be relevant only in the initial '
                     'stages\u2014prior to the caging being completed.', section,
                     f'shepherds seeing sheep: {early:.2f} in the first 10 % of the trial vs '
                     f'{late:.2f} after ({where}; relevant only early: more than twice)',
-                    decided(early > 2 * late, None)),
+                    res.decided(early > 2 * late, None)),
         paper_claim('The goal becomes more frequently observed as the agents approach it, '
                     'until the agents are caging it as well.', section,
                     f'shepherds seeing the goal: {goal_early:.2f} in the first 10 % vs a peak '
                     f'of {goal_peak:.2f} ({where}; more often: 1.5 times or more)',
-                    decided(goal_peak > 1.5 * goal_early, None)),
+                    res.decided(goal_peak > 1.5 * goal_early, None)),
     ]
 
 
@@ -387,11 +393,14 @@ def check_5(res):
     sh, go = curves['sheep'], curves['goal']
     levels = sorted(p for p in set(sh) & set(go) if p > 0)
     ms, mg = mean_rate(sh[p] for p in levels), mean_rate(go[p] for p in levels)
+    deadlines = _deadline_means(res)
+    by_deadline = ('; by deadline: ' + _deadline_text(deadlines, res.where('noise_deadline'))
+                   if deadlines else '')
     out.append(paper_claim(
         'For example, if the shepherds cannot reliably detect the sheep (red curve) the '
         'performance is better than if they cannot reliably detect the goal (blue curve).',
         section, f'mean success over p > 0: noise on sheep {ms} vs noise on the goal {mg} '
-                 f'({where}; better: 5 points or more)', above(ms, mg, 0.05)))
+                 f'({where}; better: 5 points or more){by_deadline}', above(ms, mg, 0.05)))
     sp = curves['shepherd']
     p5 = _level(sp, 0.5)
     out.append(paper_claim(
@@ -510,6 +519,7 @@ def check_7(res):
     else:
         missing = 'panel (b)' if a else 'panel (a)'
         out.append(paper_claim(quote_b, section, res.lacking('fig_7', missing), MISSING))
+    out.append(_occlusion(res))
     many = mean_rate(s for (m, n), s in a.items() if m >= 15)
     if many is not None:
         out.append(our_claim('Table 1 fails with 15 or more shepherds, at every flock size '
@@ -517,6 +527,108 @@ def check_7(res):
                              f'Table 1, m >= 15: mean success {many} vs the 10 % of a failure '
                              f'({where_a})', at_most(many, 0.1)))
     return out
+
+
+# --- The m >= 15 collapse (scaling_mechanism.csv) and the noise order (noise_deadline.csv) --
+
+SEE_THROUGH = 'goal seen through robots'      # the label of that diagnostic's rows
+
+
+def _mechanism(res):
+    """{(series, m): row} of scaling_mechanism.csv at n = 20: 'table1', 'see_through', ..."""
+    out = {}
+    for r in res.rows('scaling_mechanism') or []:
+        if int(r['n_sheep']) != 20:
+            continue
+        name = r['controller']
+        if SEE_THROUGH in name:
+            key = 'see_through'
+        else:
+            key = 'table1' if ',' not in name else name.split(', ', 1)[1]
+        out[key, int(r['n_shepherds'])] = r
+    return out
+
+
+def _success_at(row, deadline):
+    return Rate(float(row[f'success_{deadline:g}s_mean']), int(row['trials']))
+
+
+def _occlusion(res):
+    quote = ('We hypothesize that the reason for the drop in performance could be that the '
+             'sight of the goal is occluded for most of the time.')
+    rows = _mechanism(res)
+    t10, t15, see = rows.get(('table1', 10)), rows.get(('table1', 15)), \
+        rows.get(('see_through', 15))
+    if t10 is None or t15 is None:
+        return paper_claim(quote, 'Scalability Analysis',
+                           'needs the traced Table 1 at m = 10 and 15 with 20 sheep: ' +
+                           res.lacking('scaling_mechanism'), MISSING)
+    where = res.where('scaling_mechanism')
+    seen10, seen15 = float(t10['goal_visibility']), float(t15['goal_visibility'])
+    text = (f'a shepherd pointing at the goal sees it {pct(seen15)} of the time at m = 15 vs '
+            f'{pct(seen10)} at m = 10 ({where}; occluded most of the time: below 50 %)')
+    if see is not None:
+        text += (f'; a goal sensor that sees through robots: {_success_at(see, 1500)} at '
+                 f'm = 15 vs Table 1 {pct(float(t15["success_1500s_mean"]))}')
+    return paper_claim(quote, 'Scalability Analysis', text,
+                       res.decided(seen15 < 0.5, int(t15['trials'])))
+
+
+def check_scaling_mechanism(res):
+    rows = _mechanism(res)
+    ms = sorted(m for k, m in rows if k == 'table1')
+    if not ms or 10 not in ms or 15 not in ms:
+        return []
+    where = res.where('scaling_mechanism')
+    t10, t15 = rows['table1', 10], rows['table1', 15]
+    ring = (float(t10['ring_radius_m']), float(t15['ring_radius_m']))
+    drift = (float(t10['drift_cm_s']), float(t15['drift_cm_s']))
+    trials = min(int(t10['trials']), int(t15['trials']))
+    out = [our_claim('With 15 shepherds the ring around the flock widens and its drift towards '
+                     'the goal stops; the goal is not hidden (Table 1, n = 20).',
+                     f'ring radius {ring[1]:.2f} m at m = 15 vs {ring[0]:.2f} m at m = 10; '
+                     f'drift {drift[1]:.2f} vs {drift[0]:.2f} cm/s ({where}; widens: larger; '
+                     'stops: below a quarter)',
+                     res.decided(ring[1] > ring[0] and drift[1] < drift[0] / 4, trials))]
+    late = [d for d in (1500, 3000) if f'success_{d:g}s_mean' in t10]
+    if len(late) == 2:
+        gains = [(m, _success_at(rows['table1', m], 1500), _success_at(rows['table1', m], 3000))
+                 for m in ms if 10 < m < 15]
+        if gains:
+            m, s15, s30 = max(gains, key=lambda g: g[2].value - g[1].value)
+            out.append(our_claim('The collapse is sharp because success is counted at 1500 s: '
+                                 'the cage still drifts in, more slowly (Table 1, n = 20).',
+                                 f'm = {m}: success {s15} at 1500 s vs {s30} at 3000 s '
+                                 f'({where}; 20 points or more later)', above(s30, s15, 0.2)))
+    return out
+
+
+def _deadline_means(res):
+    """{deadline: {noise_on: Rate over p > 0}} of noise_deadline.csv."""
+    by = {}
+    for r in res.rows('noise_deadline') or []:
+        if r['noise_on'] in ('sheep', 'goal') and float(r['p']) > 0:
+            by.setdefault(float(r['deadline_s']), {}).setdefault(r['noise_on'], []).append(
+                _rate(r))
+    return {d: {on: mean_rate(v) for on, v in kinds.items()} for d, kinds in sorted(by.items())
+            if {'sheep', 'goal'} <= set(kinds)}
+
+
+def _deadline_text(means, where) -> str:
+    return '; '.join(f'{d:g} s: sheep {pct(m["sheep"].value)} vs goal {pct(m["goal"].value)}'
+                     for d, m in means.items()) + f' (mean over p > 0, {where})'
+
+
+def check_noise_deadline(res):
+    means = _deadline_means(res)
+    if len(means) < 2:
+        return []
+    first, last = means[min(means)], means[max(means)]
+    return [our_claim('Which noise hurts more, on the sheep or on the goal readings, depends on '
+                      "the deadline: the paper's order at short trials, the reverse at long ones.",
+                      _deadline_text(means, res.where('noise_deadline')),
+                      every(above(first['sheep'], first['goal']),
+                            above(last['goal'], last['sheep'])))]
 
 
 # --- Dynamic goal -------------------------------------------------------------------------
@@ -582,12 +694,13 @@ def check_baselines(res):
         ok, text = _ratio_claim(res, 'table1', t100, t20, where + ', median')
         out.append(our_claim("Table 1 (not the extended controller) shows the paper's 'about "
                              "twice the time' for 100 sheep against 20.", text,
-                             decided(ok, min(t20[1], t100[1]))))
+                             res.decided(ok, min(t20[1], t100[1]))))
     return out
 
 
 CHECKS = {'2': check_2, '3': check_3, '4': check_4, '5': check_5, '6': check_6, '7': check_7,
-          '8': check_8, 'dynamic_goal': check_dynamic_goal, 'baselines': check_baselines}
+          '8': check_8, 'dynamic_goal': check_dynamic_goal, 'baselines': check_baselines,
+          'scaling_mechanism': check_scaling_mechanism, 'noise_deadline': check_noise_deadline}
 
 
 def checks_of(name: str):

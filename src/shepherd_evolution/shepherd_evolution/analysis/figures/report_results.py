@@ -122,8 +122,9 @@ def blocks(results, out) -> list[Block]:
     machine, sources = provenance(results)
     absent = f'not in {results.name}/'
     parts = {figure: _gather(results, out, figure, machine, sources) for figure in FIGURES}
+    parts.update(_studies(results, out, machine, sources))
     files, missing, labels = {}, {}, {}
-    for part in parts.values():         # a check may read another figure's CSV (Fig. 8)
+    for part in parts.values():      # a check may read another's CSV (Fig. 8, Fig. 5, Fig. 7)
         for stem, paths in part['files'].items():
             files.setdefault(stem, []).extend(paths)
         for stem, names in part['missing'].items():
@@ -131,21 +132,26 @@ def blocks(results, out) -> list[Block]:
         labels.update(part['labels'])
     res = claims.Results(files, base=out, missing=missing, absent=absent, labels=labels)
     found = []
-    for figure, part in parts.items():
-        lacking = [name for names in part['missing'].values() for name in names]
+    for name, part in parts.items():
+        lacking = [n for names in part['missing'].values() for n in names]
+        check = claims.checks_of(name)
         found.append(Block(
-            name=figure, title=_titles().get(figure, figure), pictures=tuple(part['pictures']),
-            data=tuple(part['data']), command='\n'.join(part['commands']) or None,
-            made='; '.join(part['lines']),
+            name=name, title=part.get('title') or _titles().get(name, name),
+            pictures=tuple(part['pictures']), data=tuple(part['data']),
+            command='\n'.join(part['commands']) or None, made='; '.join(part['lines']),
             note=f'{absent}: {", ".join(lacking)}' if lacking else '',
-            claims=tuple(claims.CHECKS[figure](res))))
-    return found + list(_studies(results, out, machine, sources))
+            claims=tuple(check(res)) if check and (part['files'] or name in FIGURES) else ()))
+    return found
+
+
+def _part() -> dict:
+    return {'files': {}, 'missing': {}, 'labels': {}, 'commands': [], 'lines': [],
+            'pictures': [], 'data': []}
 
 
 def _gather(results: Path, out: Path, figure: str, machine: str, sources: dict) -> dict:
     """Copy the inputs of one figure of the paper (or of the baselines); what they hold."""
-    part = {'files': {}, 'missing': {}, 'labels': {}, 'commands': [], 'lines': [],
-            'pictures': [], 'data': []}
+    part = _part()
     for item in (i for i in INPUTS if i.figure == figure):
         if not _present(results, item):
             part['missing'].setdefault(item.stem, []).append(item.name)
@@ -168,13 +174,14 @@ def _gather(results: Path, out: Path, figure: str, machine: str, sources: dict) 
     return part
 
 
-def _studies(results: Path, out: Path, machine: str, sources: dict):
-    """Yield a block for every folder under results/figures/ that no input names."""
+def _studies(results: Path, out: Path, machine: str, sources: dict) -> dict:
+    """Copy every folder under results/figures/ that no input names; return their parts."""
     from . import figure_module, figure_names
     known = {Path(i.path).parts[1] for i in INPUTS if i.path.startswith('figures/')}
     folder = results / 'figures'
+    found = {}
     if not folder.is_dir():
-        return
+        return found
     modules = set(figure_names())
     for sub in sorted(p for p in folder.iterdir() if p.is_dir() and p.name not in known):
         copied = _copy(sub, out / sub.name, recursive=True)
@@ -182,18 +189,17 @@ def _studies(results: Path, out: Path, machine: str, sources: dict):
             continue
         entry = sources.get(sub.name) or {}
         command, line = _made(machine, entry, sub.name)
-        csvs = [p for p in copied if p.suffix == '.csv']
-        files = {}
-        for p in csvs:
-            files.setdefault(p.stem, []).append(p)
-        res = claims.Results(files, labels={p: f'{results.name}/figures/'
-                                               f'{p.relative_to(out)}' for p in csvs})
-        check = claims.checks_of(sub.name)
+        part = _part()
+        for p in copied:
+            rel = str(p.relative_to(out))
+            (part['pictures'] if p.suffix == '.png' else part['data']).append(rel)
+            if p.suffix == '.csv':
+                part['files'].setdefault(p.stem, []).append(p)
+                part['labels'][p] = f'{results.name}/figures/{rel}'
+        part['commands'] += [command] if command else []
+        part['lines'].append(line)
         title = entry.get('title') or (figure_module(sub.name).DESCRIPTION
                                        if sub.name in modules else sub.name)
-        yield Block(name=sub.name, title=f'{title} ({results.name}/figures/{sub.name})',
-                    pictures=tuple(str(p.relative_to(out)) for p in copied
-                                   if p.suffix == '.png'),
-                    data=tuple(str(p.relative_to(out)) for p in copied if p.suffix != '.png'),
-                    command=command, made=line,
-                    claims=tuple(check(res)) if check and csvs else ())
+        part['title'] = f'{title} ({results.name}/figures/{sub.name})'
+        found[sub.name] = part
+    return found
