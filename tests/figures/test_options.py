@@ -33,9 +33,10 @@ def test_a_module_without_options_gets_frozen_ones_from_its_parser():
         pass
     args = argparse.Namespace(figure='x', quick=False, out=None, cache=None, trials=None,
                               seed=2, jobs=None, engine='fast', no_progress=False,
-                              width=3, _trials=(10, 2), _controller=None)
+                              width=3, _trials=(10, 2), _controller=None, _own=(1, 2))
     opts = options.options_for(Module, args)
     assert opts.width == 3 and opts.seed == 2 and opts.default_trials == (10, 2)
+    assert opts._own == (1, 2) and opts.no_progress is False     # what the module may read
     with pytest.raises(dataclasses.FrozenInstanceError):
         opts.width = 4
 
@@ -43,7 +44,7 @@ def test_a_module_without_options_gets_frozen_ones_from_its_parser():
 def test_the_engine_is_checked_against_the_engines_of_the_simulator(monkeypatch):
     from shepherd_sim import engines
     assert options.check_engine('fast') == 'fast'
-    with pytest.raises(ConfigError, match="'enki' is not allowed; choose one of: fast"):
+    with pytest.raises(ConfigError, match="--engine='enki' is not allowed; choose one of: fast"):
         options.check_engine('enki')
     monkeypatch.setattr(engines, 'ENGINES', engines.ENGINES + ('enki',))
     assert options.check_engine('enki') == 'enki'        # a new engine needs no change here

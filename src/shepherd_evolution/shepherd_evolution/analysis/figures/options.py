@@ -30,7 +30,7 @@ def add_engine_argument(parser, help_text: str = 'simulation engine') -> None:
 
 def check_engine(name: str) -> str:
     if name not in engines():
-        raise ConfigError(f'--engine {name!r} is not allowed; choose one of: '
+        raise ConfigError(f'--engine={name!r} is not allowed; choose one of: '
                           f'{", ".join(engines())}')
     return name
 
@@ -40,11 +40,6 @@ class Runtime:
 
     def __init__(self):
         self.cluster_engine = None
-
-
-# Namespace entries that are not options of a figure
-_NOT_OPTIONS = {'command', 'figure', '_trials', '_controller', 'no_progress', 'cluster',
-                'task_cpus', 'chunk', 'runtime_env'}
 
 
 @dataclass(frozen=True)
@@ -103,11 +98,14 @@ def _frozen(value):
 
 
 def options_for(module, args):
-    """Parse a figure's Namespace into the module's Options (made from args without one)."""
+    """Parse a figure's Namespace into the module's Options (made from args without one).
+
+    Without `Options` every entry of the Namespace becomes a frozen field beside the shared
+    ones, so a module that reads its own options from it (`X.from_args(opts)`) still can.
+    """
     cls = getattr(module, 'Options', None)
     if cls is None:
-        known = {f.name for f in fields(FigureOptions)} | set(ScenarioOptions.FIELDS) | \
-            _NOT_OPTIONS
+        known = {f.name for f in fields(FigureOptions)}
         extra = [k for k in vars(args) if k not in known]
         cls = make_dataclass('Options', [(k, Any, field(default=None)) for k in extra],
                              bases=(FigureOptions,), frozen=True)
