@@ -65,6 +65,7 @@ def test_both_sections_and_every_paper_row_quotes_the_paper(shipped, paper):
         '<h2>This project&#x27;s claims</h2>')
     for moved in ('single shepherd', 'do not beat the computation-free'):   # ours, not theirs
         assert moved in mine and moved not in theirs
+    assert 'results/figures/m3' not in page.split('<h2>This project')[0]   # the other model
     awaited = {'scaling_mechanism'}        # read by Fig. 7's occlusion row once it is shipped
     assert set(re.findall(r'not in results/: (\w+)', page)) <= awaited
 

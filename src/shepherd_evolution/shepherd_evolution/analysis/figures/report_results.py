@@ -193,8 +193,9 @@ def _studies(results: Path, out: Path, machine: str, sources: dict) -> dict:
         for p in copied:
             rel = str(p.relative_to(out))
             (part['pictures'] if p.suffix == '.png' else part['data']).append(rel)
-            if p.suffix == '.csv':
-                part['files'].setdefault(p.stem, []).append(p)
+            if p.suffix == '.csv':      # NAME/NAME.csv is the study's; others stay its own
+                stem = p.stem if p.stem == sub.name else f'{sub.name}/{p.stem}'
+                part['files'].setdefault(stem, []).append(p)
                 part['labels'][p] = f'{results.name}/figures/{rel}'
         part['commands'] += [command] if command else []
         part['lines'].append(line)
