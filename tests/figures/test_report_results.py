@@ -232,3 +232,16 @@ def test_a_preview_shows_no_deviation_without_a_rate(tmp_path):
     assert claims.check_3(claims.Results.folder(tmp_path))[0].verdict == claims.FAILS
     assert claims.check_3(claims.Results.folder(tmp_path, preview=True))[0].verdict == \
         claims.UNSHOWN
+
+
+def test_fig2_from_a_single_run_folder_and_from_neither(tmp_path, capsys):
+    single = RESULTS / 'evolution_default4'
+    assert (single / 'log.jsonl').exists() and not list(single.glob('run_*'))
+    assert cli.main(['figure', '2', str(single), '--out', str(tmp_path / 'one.png')]) == 0
+    header, *rows = (tmp_path / 'one.csv').read_text().splitlines()
+    assert header.startswith('generation,runs') and len(rows) == 80
+    assert all(r.split(',')[1] == '1' for r in rows)
+    (tmp_path / 'empty').mkdir()
+    assert cli.main(['figure', '2', str(tmp_path / 'empty')]) == 2
+    err = capsys.readouterr().err.strip()
+    assert 'no log.jsonl or run_*/log.jsonl' in err and '\n' not in err
