@@ -12,11 +12,11 @@ below 0.5). A secondary line gives the rate from the CPU time of the engine's th
 divided by their number: an estimate, which on a loaded machine overstates what idle cores
 give (threads that wait for a core cost no CPU time but still hold up the trial batch).
 
-Then a limit analysis (engine_limits.py): per trial the pair resolutions, sensor object
-tests and force pairs, the engine's measured ns for each (its kernels timed on one thread on
-the caged flock at mid-trial), the ns the vector units allow (the same arithmetic branch-free
-over independent items, vector width read from the generated code), and the engine's speed
-as a percentage of that estimated machine limit.
+Then the limit analysis (engine_limits.py): every phase of the lane-group tick timed on one
+thread on caged flocks at mid-trial, what each phase attains at best on this machine (vector
+throughput for the sensor and the sheep forces, native C++ ports with the engine's digits for
+the other phases, the contacts' dependent chain included) and the engine's share of that
+attainable speed.
 """
 import argparse
 import os
@@ -85,30 +85,15 @@ def main():
 
 
 def limits(scn, fast_rate):
+    """Every phase of the engine's tick against what this machine allows (engine_limits.py)."""
     table = as_table(paper.TABLE1, scn.sensor_states)
-    counts, middle = engine_limits.count_work(scn, table, int(trial_seeds(1, 1)[0]))
-    world_ns, npairs = engine_limits.measure_engine(scn, middle)
-    engine_ns = engine_limits.measure_lanes(scn, table, trial_seeds(1, lanes.LANES))
-    vector = engine_limits.measure_vector_limit()
+    phases, limit = engine_limits.print_phases(scn, table, trial_seeds(1, lanes.LANES))
     cores = os.cpu_count()
-    print(f'limit analysis, per trial (first trial; kernels timed on one thread at tick '
-          f'{middle[2]}, {npairs} contact candidates; one-world kernels and the engine\'s '
-          f'{lanes.LANES}-world lane group):')
-    print(f'  {"work":20s} {"count":>12s} {"1-world ns":>10s} {"engine ns":>10s} '
-          f'{"engine s":>9s} {"vector ns":>10s} {"width":>5s} {"limit s":>8s}')
-    eng_total = lim_total = 0.0
-    for kind, c, wns, ns, (vns, width) in zip(engine_limits.KINDS, counts, world_ns, engine_ns,
-                                              vector):
-        eng_total += c * ns * 1e-9
-        lim_total += c * vns * 1e-9
-        print(f'  {kind:20s} {c:12,d} {wns:10.2f} {ns:10.2f} {c * ns * 1e-9:9.3f} {vns:10.2f} '
-              f'{width:5d} {c * vns * 1e-9:8.3f}')
-    measured = cores / fast_rate
-    print(f'  {"sum (one thread)":20s} {"":12s} {"":10s} {"":10s} {eng_total:9.3f} {"":10s} '
-          f'{"":5s} {lim_total:8.3f}; a whole trial takes {measured:.3f} s of one thread')
-    print(f'  the vector units allow {cores / lim_total:.0f} trials/s on {cores} cores for '
-          f'this work alone; the engine runs {fast_rate:.1f} (CPU-time estimate)')
-    print(f'{100 * lim_total / measured:.1f} % of the estimated machine limit')
+    ticks = scn.ticks
+    best = sum(ns for ns, _ in limit.values())
+    print(f'  a whole trial takes {cores / fast_rate:.3f} s of one thread (CPU-time estimate); '
+          f'{ticks} ticks at the attainable {best:.0f} ns per world would take '
+          f'{ticks * best * 1e-9:.3f} s')
 
 
 if __name__ == '__main__':
