@@ -33,9 +33,11 @@ def test_scaling_mechanism_writes_every_column(tmp_path):
     header, rows = read(tmp_path / 'scaling_mechanism.csv')
     assert header == fig_scaling_mechanism.columns((20.0, 40.0))
     assert [(r['n_sheep'], r['n_shepherds']) for r in rows] == [
-        ('20', '10'), ('20', '12'), ('1', '10'), ('1', '12'), ('20', '10'), ('20', '12')]
-    assert {r['controller'] for r in rows[4:]} == {
-        f'table1, {fig_scaling_mechanism.DIAGNOSTIC}'}
+        ('20', '10'), ('20', '12'), ('1', '10'), ('1', '12')] + [('20', '10'), ('20', '12')] * 2
+    mech = fig_scaling_mechanism
+    assert [r['controller'] for r in rows[4::2]] == [f'table1, {mech.DIAGNOSTIC}',
+                                                     f'table1, {mech.SEE_THROUGH}']
+    assert float(rows[6]['goal_visibility']) == 1.0     # a goal in the cone is always read
     for r in rows:
         assert all(r[c] != '' for c in header)
         assert float(r['trials']) == 2

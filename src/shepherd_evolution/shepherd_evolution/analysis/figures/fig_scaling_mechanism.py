@@ -10,8 +10,10 @@ sheep), traced trials of the longest deadline measure, per trial over its herdin
   the goal disc (occlusion ignored), the fraction whose reading shows the goal;
 
 and success (fraction of the sheep in the goal region) at every deadline. With the
-diagnostic on (default), the same for the controller with its goal row straightened
-(vr3 = vl3): a diagnostic, not a controller of the paper.
+diagnostics on (default), the same for two variants of the controller, neither of them the
+paper's: its goal row straightened (vr3 = vl3), and a goal sensor that sees the goal through
+robots (the 6-state sensor of Eq. 8 with the goal row for 'sheep and goal' and 'shepherd and
+goal', so a goal in the cone always gives the goal row).
 """
 from __future__ import annotations
 
@@ -24,6 +26,7 @@ SHEPHERDS = tuple(range(10, 21))
 SHEEP = (20, 1)
 SETTLE_S = 200.0          # the cage has formed by then at m = 10..15 (flock spread settled)
 DIAGNOSTIC = 'goal row straightened (diagnostic)'
+SEE_THROUGH = 'goal seen through robots (diagnostic)'
 SUMMARY = ['ring_radius_m', 'ring_radius_sem', 'drift_cm_s', 'drift_sem', 'goal_visibility',
            'pointing_fraction', 'spread_m', 'window_s', 'arrived_fraction']
 
@@ -39,7 +42,7 @@ def add_arguments(parser):
     parser.add_argument('--settle', type=float, default=SETTLE_S, metavar='S',
                         help=f'start of the herding window, s (default: {SETTLE_S:g})')
     parser.add_argument('--no-diagnostic', action='store_true',
-                        help='leave out the straightened goal row')
+                        help='leave out the two diagnostic variants')
 
 
 @dataclass(frozen=True)
@@ -87,12 +90,23 @@ def arc_radius(vl: float, vr: float, axle: float) -> float:
     return float('inf') if vl == vr else axle / 2 * abs((vl + vr) / (vl - vr))
 
 
+def seen_through(values) -> tuple:
+    """Return 6-state wheel speeds that drive the goal row whenever the goal is in the cone."""
+    v = tuple(float(x) for x in values[:8])
+    return v + v[6:8] + v[6:8]
+
+
 def series(opts: MechanismOptions, ctrl):
-    """(label, wheel speeds, n) of every curve."""
+    """(label, wheel speeds, n, sensor states) of every curve."""
+    from shepherd_sim.errors import ConfigError
     name = ctrl.name or 'controller'
-    out = [(name, tuple(ctrl.values), n) for n in opts.sheep]
+    out = [(name, tuple(ctrl.values), n, ctrl.sensor_states) for n in opts.sheep]
     if opts.diagnostic:
-        out.append((f'{name}, {DIAGNOSTIC}', straightened(ctrl.values), opts.sheep[0]))
+        if ctrl.sensor_states != 4:
+            raise ConfigError(f'the diagnostics vary a 4-state controller; {name!r} has '
+                              f'{ctrl.sensor_states} states (pass --no-diagnostic)')
+        out.append((f'{name}, {DIAGNOSTIC}', straightened(ctrl.values), opts.sheep[0], 4))
+        out.append((f'{name}, {SEE_THROUGH}', seen_through(ctrl.values), opts.sheep[0], 6))
     return out
 
 
@@ -100,10 +114,10 @@ def cells(opts: MechanismOptions, ctrl):
     from shepherd_sim.config import ScenarioConfig
     from ..sweep import Cell
     out = []
-    for label, values, n in series(opts, ctrl):
+    for label, values, n, states in series(opts, ctrl):
         for m in opts.shepherds:
             scn = ScenarioConfig(n_shepherds=m, n_sheep=n, duration=opts.run.duration,
-                                 sensor_states=ctrl.sensor_states)
+                                 sensor_states=states)
             out.append(Cell(key=f'{label}/n={n}/m={m}', scenario=scn, controller=values,
                             frame_every=opts.run.frame_every(scn),
                             meta={'controller': label, 'n_sheep': n, 'n_shepherds': m}))
