@@ -796,7 +796,7 @@ def print_phases(scn, table, seeds, reps=2000):
         port = total - sum(phases[ph] - native[ph] for ph in native)
         equal = all(phases['native digits equal'].values())
         print(f'  native ports of {", ".join(native)}: digits equal to the engine\'s: {equal}; '
-              f'a tick with them {total / port:.2f}x faster')
+              f'speed-up of a tick with them {total / port:.2f}x')
         print(f'  contact resolution: numba {phases["contact resolution"]:.0f} ns, native '
               f'{native["contact resolution"]:.0f} ns '
               f'({phases["contact resolution"] / native["contact resolution"]:.2f}x); '
