@@ -14,9 +14,6 @@ multiply-adds, each port's digits checked equal to the engine's). The contact po
 each world's pairs one after another in their defined order, the lanes' chains interleaved as
 in lanes.collide_lanes, so its time includes the dependent chain. The controller lookup has
 no separate limit and counts at its measured time.
-
-`count_work` counts the three big kinds of work along one trial and `measure_engine` times
-the one-world kernels (kernels.py, the stepped World) per item, for comparison.
 """
 from __future__ import annotations
 
@@ -35,53 +32,8 @@ from numba import njit
 import numpy as np
 
 from shepherd_sim import kernels, lanes
-from shepherd_sim.world import World
 
-KINDS = ('pair resolutions', 'sensor object tests', 'force pairs')
-
-
-def count_work(scn, table, seed):
-    """Per trial: pair resolutions, sensor object tests, force pairs (the scalar kernels' work).
-
-    Also returns the world at the middle of the trial (a caged flock for Table 1).
-    """
-    w = World(scn, seed)
-    P = w.P
-    m, N = P.m, P.m + P.n
-    lim = 2.0 * P.r + P.contact_margin
-    iu = np.triu_indices(N, 1)
-    pairs = sensor = forces = 0
-    middle = None
-    while not w.done:
-        if w.tick == P.ticks // 2:
-            middle = (w.pos.copy(), w.theta.copy(), w.tick, table[w.readings()])
-        pos = w.pos
-        d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
-        if P.collisions:
-            pairs += int((d[iu] < lim).sum()) * P.substeps * P.collision_iterations
-        sensor += m * N                              # N - 1 agents and the goal per shepherd
-        near = (d[m:, :m] <= P.range_shepherd).any(axis=1)
-        forces += int(np.where(near & bool(P.fear_overrides), m, N - 1).sum())
-        w.step(table[w.readings()])
-    return (pairs, sensor, forces), middle
-
-
-@njit
-def _repeat_collide(pos, P, S, npairs, reps):
-    for _ in range(reps):
-        kernels.collide(pos, 1e9, 1e9, P, S.pairs, npairs, S.contact)
-
-
-@njit
-def _repeat_sense(pos, cs, key, tick, P, out, reps):
-    for _ in range(reps):
-        kernels.sense_all(pos, cs, tick, key, P, out)
-
-
-@njit
-def _repeat_forces(pos, cs, cmd, P, out, reps):
-    for _ in range(reps):
-        kernels.wheel_commands(pos, cs, cmd, P, out)
+KINDS = ('pair resolutions', 'sensor object tests', 'force pairs')   # measure_vector_limit
 
 
 def _best_of(f, repeats=5):
@@ -110,63 +62,6 @@ def _repeat_sense_lanes(pos, keys, tick, P, S, out, reps):
 def _repeat_forces_lanes(pos, cmd, P, S, reps):
     for _ in range(reps):
         lanes.wheel_commands_lanes(pos, S.cs, cmd, P, S.fx, S.fy, S.feared, S.nominal)
-
-
-def measure_lanes(scn, table, seeds, reps=4000):
-    """Ns per item and world of the engine's lane kernels (one thread, a group of worlds).
-
-    The group is the worlds of `seeds` at mid-trial.
-    """
-    from shepherd_sim.engines import make_engine
-    P = kernels.kernel_params(scn)
-    half = make_engine('fast', jobs=1).run(scn.replace(duration=scn.duration / 2),
-                                           np.asarray(table)[:scn.sensor_states].ravel(), seeds)
-    pos = np.ascontiguousarray(np.transpose(half.final_pos, (1, 2, 0)))
-    theta = np.ascontiguousarray(half.final_theta.T)
-    N, L = P.m + P.n, len(seeds)
-    S = lanes.make_lane_scratch(N, L)
-    S.cs[:, 0], S.cs[:, 1] = np.cos(theta), np.sin(theta)
-    keys = np.arange(1, L + 1, dtype=np.uint64)
-    out = np.zeros((P.m, L), np.int64)
-    tick = P.ticks // 2
-    _repeat_sense_lanes(pos, keys, tick, P, S, out, 1)
-    cmd = np.ascontiguousarray(np.transpose(np.asarray(table)[out], (0, 2, 1)))
-    lanes._lane_candidates(pos, P, S)
-    _repeat_collide_lanes(pos.copy(), P, S, 1)
-    _repeat_forces_lanes(pos, cmd, P, S, 1)
-    t_pairs = _best_of(lambda: _repeat_collide_lanes(pos.copy(), P, S, reps))
-    t_sense = _best_of(lambda: _repeat_sense_lanes(pos, keys, tick, P, S, out, reps))
-    t_force = _best_of(lambda: _repeat_forces_lanes(pos, cmd, P, S, reps))
-    d = np.linalg.norm(pos[:, None] - pos[None], axis=2)            # (N, N, L)
-    near = (d[P.m:, :P.m] <= P.range_shepherd).any(axis=1)
-    force_pairs = int(np.where(near & bool(P.fear_overrides), P.m, N - 1).sum())
-    return (t_pairs * 1e9 / (reps * S.npairs.sum()), t_sense * 1e9 / (reps * L * P.m * N),
-            t_force * 1e9 / (reps * force_pairs))
-
-
-def measure_engine(scn, middle, reps=20000):
-    """Ns per item of the one-world kernels (one thread) on the state `middle`."""
-    pos, theta, tick, cmd = middle
-    P = kernels.kernel_params(scn)
-    N = P.m + P.n
-    S = kernels.make_scratch(N)
-    kernels.headings(theta, P, S.cs)
-    key = np.uint64(1)
-    npairs = kernels.contact_candidates(pos, P, S.pairs, S.contact)
-    out = np.zeros(P.m, np.int64)
-    cmd = np.ascontiguousarray(cmd, dtype=np.float64)
-    # compile, then time
-    _repeat_collide(pos.copy(), P, S, npairs, 1)
-    _repeat_sense(pos, S.cs, key, tick, P, out, 1)
-    _repeat_forces(pos, S.cs, cmd, P, S.nominal, 1)
-    t_pairs = _best_of(lambda: _repeat_collide(pos.copy(), P, S, npairs, reps))
-    t_sense = _best_of(lambda: _repeat_sense(pos, S.cs, key, tick, P, out, reps))
-    t_force = _best_of(lambda: _repeat_forces(pos, S.cs, cmd, P, S.nominal, reps))
-    d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
-    near = (d[P.m:, :P.m] <= P.range_shepherd).any(axis=1)
-    force_pairs = int(np.where(near & bool(P.fear_overrides), P.m, N - 1).sum())
-    return (t_pairs * 1e9 / (reps * max(npairs, 1)), t_sense * 1e9 / (reps * P.m * N),
-            t_force * 1e9 / (reps * force_pairs)), npairs
 
 
 # --- the same arithmetic, branch-free over independent items: what SIMD allows ---------------
@@ -252,7 +147,6 @@ from shepherd_sim import paper
 from shepherd_sim.config import ScenarioConfig
 from shepherd_sim.controller_table import as_table
 from shepherd_sim.engines import make_engine
-from shepherd_sim.world import World
 t_import = time.perf_counter() - t
 cpu_import = time.process_time() - c
 scn = ScenarioConfig(duration=1.0)
