@@ -22,9 +22,10 @@ from numba import njit
 import numpy as np
 
 from . import kernels
-from .config import param, validate_fields
+from .config import MAX_LENGTH, param, validate_fields
 from .errors import ConfigError
 
+MAX_TICK_BYTES = 2 ** 28   # the images of all shepherds of one tick, at most (256 MiB)
 ENCODINGS = {'rgb8': (0, 1, 2), 'bgr8': (2, 1, 0), 'rgba8': (0, 1, 2, 3), 'bgra8': (2, 1, 0, 3)}
 BACKGROUND, SHEEP, SHEPHERD, GOAL = 0, 1, 2, 3   # index of a pixel's object kind (colours)
 
@@ -41,7 +42,8 @@ class CameraConfig:
     goal_rows: int = param(1, 'px', 'image rows on top showing only the goal (goal detector)',
                            lo=0, hi=1024)
     origin_offset: float = param(-1.0, 'm', 'camera position ahead of the robot centre; '
-                                 '< 0 = where world.sensor_origin puts the sensor')
+                                 '< 0 = where world.sensor_origin puts the sensor',
+                                 lo=-MAX_LENGTH, hi=MAX_LENGTH)
     encoding: str = param('rgb8', '', 'pixel encoding of the images',
                           choices=tuple(ENCODINGS))
     background_color: str = param('#808080', '', 'colour of empty pixels (#rrggbb)')
@@ -52,6 +54,19 @@ class CameraConfig:
     def __post_init__(self):
         validate_fields(self, 'camera.')
         self.palette()
+
+    def tick_bytes(self, n_shepherds: int) -> int:
+        """Bytes of the images of `n_shepherds` cameras (one tick)."""
+        return n_shepherds * (self.rows + self.goal_rows) * self.width * len(
+            ENCODINGS[self.encoding])
+
+    def check_budget(self, n_shepherds: int) -> None:
+        """Refuse cameras whose images of one tick would exceed MAX_TICK_BYTES."""
+        size = self.tick_bytes(n_shepherds)
+        if size > MAX_TICK_BYTES:
+            raise ConfigError(f'camera images of {n_shepherds} shepherds take {size} bytes a '
+                              f'tick (camera.width x (camera.rows + camera.goal_rows) x '
+                              f'channels each); at most {MAX_TICK_BYTES}')
 
     def palette(self) -> np.ndarray:
         """(4, 3) uint8 RGB colours indexed by BACKGROUND, SHEEP, SHEPHERD, GOAL."""

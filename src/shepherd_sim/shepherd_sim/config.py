@@ -15,29 +15,56 @@ from typing import Any, Mapping
 
 from . import paper
 from .errors import ConfigError
+from .spawn import max_robots, SPAWN_DENSITY
+
+
+# Bounds that keep every trial finite and its work bounded: a configuration inside them
+# never overflows a position, a force, the fitness or a message field (builtin_interfaces/Time
+# has int32 seconds), and never asks for more memory or time than a trial can take.
+MAX_LENGTH = 1e5        # m: the largest coordinate, radius, distance or range
+MIN_LENGTH = 1e-6       # m: the smallest radius, axle, range or length unit
+MAX_SPEED = 1e3         # m/s: the largest speed (wheels, sheep, goal)
+MIN_PERIOD = 1e-6       # s: the shortest physics step and control period
+MAX_PERIOD = 1e3        # s: the longest
+MAX_DURATION = 1e8      # s: the longest trial (simulated time)
+MAX_SUBSTEPS = 1000     # physics steps per control period
+MAX_TICKS = 10 ** 9     # control ticks per trial
+MAX_GAIN = 1e6          # |K1|, |K2| of Eq. 4, (cm/s)/force
+MAX_REPULSION = 1e6     # c_k of Eq. 3, force*unit^2
+MAX_AGENTS = 5000       # n_shepherds + n_sheep: the contact scratch holds N (N - 1) / 2 pairs
 
 
 def param(default, unit: str, doc: str, *, lo=None, hi=None, lo_open=False, hi_open=False,
-          choices=None):
-    """Make a dataclass field with its unit, help text and allowed values."""
+          choices=None, infinite=()):
+    """Make a dataclass field with its unit, help text and allowed values.
+
+    A float must be finite, except the values in `infinite` (e.g. -inf = no limit).
+    """
     return field(default=default, metadata={
         'unit': unit, 'help': doc, 'lo': lo, 'hi': hi, 'lo_open': lo_open, 'hi_open': hi_open,
-        'choices': choices})
+        'choices': choices, 'infinite': tuple(infinite)})
+
+
+def length(default, doc: str, *, positive=True, signed=False, infinite=()):
+    """Make a length field (m): in [MIN_LENGTH, MAX_LENGTH], [0, MAX_LENGTH] or +-MAX_LENGTH."""
+    lo = -MAX_LENGTH if signed else (MIN_LENGTH if positive else 0)
+    return param(default, 'm', doc, lo=lo, hi=MAX_LENGTH, infinite=infinite)
 
 
 @dataclass(frozen=True)
 class WorldConfig:
     """Physics, robots, line-of-sight sensor and sheep model."""
 
-    dt: float = param(paper.DT_PHYSICS, 's', 'physics step', lo=0, lo_open=True)
+    dt: float = param(paper.DT_PHYSICS, 's', 'physics step', lo=MIN_PERIOD, hi=MAX_PERIOD)
     control_period: float = param(paper.DT_CONTROL, 's', 'control period (integer multiple of dt)',
-                                  lo=0, lo_open=True)
-    robot_radius: float = param(paper.r, 'm', 'radius r of every robot', lo=0, lo_open=True)
-    axle: float = param(paper.AXLE, 'm', 'distance between the wheels', lo=0, lo_open=True)
+                                  lo=MIN_PERIOD, hi=MAX_PERIOD)
+    robot_radius: float = length(paper.r, 'radius r of every robot')
+    axle: float = length(paper.AXLE, 'distance between the wheels')
     shepherd_max_speed: float = param(paper.V_MAX_SHEPHERD, 'm/s',
-                                      'shepherd wheel speed at |v| = 1', lo=0, lo_open=True)
+                                      'shepherd wheel speed at |v| = 1', lo=0, lo_open=True,
+                                      hi=MAX_SPEED)
     sheep_max_speed: float = param(paper.V_MAX_SHEEP, 'm/s', 'sheep wheel speed limit', lo=0,
-                                   lo_open=True)
+                                   lo_open=True, hi=MAX_SPEED)
     wheel_noise: float = param(paper.WHEEL_NOISE, '1', 'uniform wheel noise: v * (1 + U(-a, a))',
                                lo=0, hi=1, hi_open=True)
     wheel_noise_model: str = param('per_control', '', 'when wheel noise is drawn: once per '
@@ -60,30 +87,36 @@ class WorldConfig:
                                    'MDMC (Eq. 4 with fy to the right); '
                                    '+1: Eq. 4 with fy to the left',
                                    choices=(1.0, -1.0))
-    sheep_force_unit: float = param(paper.FORCE_LENGTH_UNIT, 'm',
-                                    'length unit of distances in Eq. 3', lo=0, lo_open=True)
-    sheep_k1: float = param(paper.K1, '(cm/s)/force', 'linear gain K1 (Eq. 4)')
-    sheep_k2: float = param(paper.K2, '(cm/s)/force', 'angular gain K2 (Eq. 4)')
-    sheep_u: float = param(paper.U, 'm/s', 'constant forward speed u (Eq. 4)')
+    sheep_force_unit: float = length(paper.FORCE_LENGTH_UNIT, 'length unit of distances in Eq. 3')
+    sheep_k1: float = param(paper.K1, '(cm/s)/force', 'linear gain K1 (Eq. 4)', lo=-MAX_GAIN,
+                            hi=MAX_GAIN)
+    sheep_k2: float = param(paper.K2, '(cm/s)/force', 'angular gain K2 (Eq. 4)', lo=-MAX_GAIN,
+                            hi=MAX_GAIN)
+    sheep_u: float = param(paper.U, 'm/s', 'constant forward speed u (Eq. 4)', lo=-MAX_SPEED,
+                           hi=MAX_SPEED)
     c_shepherd: float = param(paper.C_SHEPHERD, 'force*unit^2',
-                              'repulsion c_k of a shepherd (Eq. 3)', lo=0)
-    c_sheep: float = param(paper.C_SHEEP, 'force*unit^2', 'repulsion c_k of a sheep (Eq. 3)', lo=0)
-    sheep_shepherd_range: float = param(0.5, 'm', 'sheep ignore shepherds beyond this range',
-                                        lo=0, lo_open=True)
-    sheep_sheep_range: float = param(0.1, 'm', 'sheep ignore other sheep beyond this range',
-                                     lo=0, lo_open=True)
+                              'repulsion c_k of a shepherd (Eq. 3)', lo=0, hi=MAX_REPULSION)
+    c_sheep: float = param(paper.C_SHEEP, 'force*unit^2', 'repulsion c_k of a sheep (Eq. 3)', lo=0,
+                           hi=MAX_REPULSION)
+    sheep_shepherd_range: float = length(0.5, 'sheep ignore shepherds beyond this range '
+                                         '(.inf = none)', infinite=(math.inf,))
+    sheep_sheep_range: float = length(0.1, 'sheep ignore other sheep beyond this range '
+                                      '(.inf = none)', infinite=(math.inf,))
     sheep_fear_overrides: bool = param(True, '', 'a shepherd within sheep_shepherd_range makes a '
                                        'sheep ignore other sheep')
     sheep_occlusion: bool = param(False, '', 'sheep perceive only agents not hidden behind others')
     sheep_min_speed: float = param(-math.inf, 'm/s', 'lower clip of the sheep forward speed '
-                                   '(0 = never reverse)')
+                                   '(0 = never reverse)', hi=MAX_SPEED, infinite=(-math.inf,))
 
     def __post_init__(self):
         validate_fields(self)
         ratio = self.control_period / self.dt
-        if abs(ratio - round(ratio)) > 1e-9:
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ConfigError(f'control_period={self.control_period} must be an integer multiple '
                               f'of dt={self.dt}')
+        if round(ratio) > MAX_SUBSTEPS:
+            raise ConfigError(f'control_period={self.control_period} is {round(ratio)} physics '
+                              f'steps of dt={self.dt}; at most {MAX_SUBSTEPS}')
 
     @property
     def substeps(self) -> int:
@@ -94,21 +127,22 @@ class WorldConfig:
 class ScenarioConfig:
     """The shepherding task of Fig. 1: who, where, how long, which noise."""
 
-    n_shepherds: int = param(paper.M_SHEPHERDS, '', 'm, number of shepherds', lo=1, hi=100000)
-    n_sheep: int = param(paper.N_SHEEP, '', 'n, number of sheep', lo=1, hi=100000)
+    n_shepherds: int = param(paper.M_SHEPHERDS, '', 'm, number of shepherds (m + n robots must '
+                             'fit the start disc)', lo=1)
+    n_sheep: int = param(paper.N_SHEEP, '', 'n, number of sheep', lo=1)
     sensor_states: int = param(4, '', 'sensor model: 4 (Eq. 1) or 6 with goal sensor (Eq. 8)',
                                choices=(4, 6))
-    duration: float = param(paper.T_TRIAL, 's', 'trial length', lo=0, lo_open=True)
-    start_radius: float = param(paper.R_START, 'm', 'radius of the start disc', lo=0, lo_open=True)
-    start_distance: float = param(paper.D_START, 'm',
-                                  'distance of the start disc centre from the goal', lo=0)
+    duration: float = param(paper.T_TRIAL, 's', 'trial length', lo=0, lo_open=True,
+                            hi=MAX_DURATION)
+    start_radius: float = length(paper.R_START, 'radius of the start disc')
+    start_distance: float = length(paper.D_START, 'distance of the start disc centre from the '
+                                   'goal', positive=False)
     start_bearing: float = param(0.0, 'rad',
                                  'direction of the start disc centre seen from the goal')
-    goal_x: float = param(0.0, 'm', 'goal centre x at t = 0')
-    goal_y: float = param(0.0, 'm', 'goal centre y at t = 0')
-    goal_radius: float = param(paper.R_GOAL, 'm', 'radius of the goal object', lo=0, lo_open=True)
-    goal_region_radius: float = param(paper.R_GOAL_REGION, 'm', 'success region radius', lo=0,
-                                      lo_open=True)
+    goal_x: float = length(0.0, 'goal centre x at t = 0', signed=True)
+    goal_y: float = length(0.0, 'goal centre y at t = 0', signed=True)
+    goal_radius: float = length(paper.R_GOAL, 'radius of the goal object')
+    goal_region_radius: float = length(paper.R_GOAL_REGION, 'success region radius')
     sensor_noise: float = param(0.0, '1', 'false-negative probability p (Noise Analysis)', lo=0,
                                 hi=1)
     sensor_noise_on: str = param('all', '', 'which readings p applies to',
@@ -116,16 +150,22 @@ class ScenarioConfig:
     goal_motion: str = param('static', '',
                              'goal path (dynamic goal of the supplementary material)',
                              choices=('static', 'line', 'circle'))
-    goal_speed: float = param(0.0, 'm/s', 'speed of the goal along its path', lo=0)
+    goal_speed: float = param(0.0, 'm/s', 'speed of the goal along its path', lo=0,
+                              hi=MAX_SPEED)
     goal_heading: float = param(0.0, 'rad', 'direction of a line path')
-    goal_path_radius: float = param(1.0, 'm', 'radius of a circle path (centre: goal at t = 0 '
-                                    'minus this radius along x)', lo=0, lo_open=True)
+    goal_path_radius: float = length(1.0, 'radius of a circle path (centre: goal at t = 0 '
+                                     'minus this radius along x)')
     world: WorldConfig = field(default_factory=WorldConfig)
 
     def __post_init__(self):
         validate_fields(self)
         if not isinstance(self.world, WorldConfig):
             raise ConfigError(f'world={self.world!r} must be a WorldConfig')
+        if self.ticks > MAX_TICKS:
+            raise ConfigError(f'duration={self.duration} is {self.ticks} ticks of '
+                              f'world.control_period={self.world.control_period}; at most '
+                              f'{MAX_TICKS}')
+        check_placeable(self)
 
     @property
     def n_agents(self) -> int:
@@ -178,6 +218,21 @@ class ScenarioConfig:
     @classmethod
     def from_yaml(cls, path: str | Path) -> 'ScenarioConfig':
         return cls.from_yaml_text(read_text(path, 'scenario file'), str(path))
+
+
+def check_placeable(scn) -> None:
+    """Refuse counts that cannot be placed in the start disc (before any sampling)."""
+    n, r, R = scn.n_agents, scn.world.robot_radius, scn.start_radius
+    fit = max_robots(R, r)
+    if n > fit:
+        hint = (f'; lower the counts or set start_radius >= '
+                f'{r * math.sqrt(n / SPAWN_DENSITY) - r:.4g}' if n <= MAX_AGENTS else '')
+        raise ConfigError(f'cannot place n_shepherds + n_sheep = {show(n)} robots of radius {r} '
+                          f'm in the start disc of radius start_radius={R} m: at most '
+                          f'{min(fit, MAX_AGENTS)} fit (spawn density {SPAWN_DENSITY}){hint}')
+    if n > MAX_AGENTS:
+        raise ConfigError(f'n_shepherds + n_sheep = {show(n)} robots; at most {MAX_AGENTS} (the '
+                          'contact scratch of a world holds N (N - 1) / 2 pairs)')
 
 
 def read_text(path: str | Path, what: str) -> str:
@@ -233,26 +288,35 @@ def plain(v):
     return v
 
 
+def show(value, limit: int = 60) -> str:
+    """Spell a value for a one-line message: repr, long strings and huge integers shortened."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** 15:
+        return f'{float(value):.3g}'
+    text = repr(value)
+    return text if len(text) <= limit else f'{text[:limit]}... ({len(text)} characters)'
+
+
 def _coerce(f: dataclasses.Field, value, prefix: str):
     name = prefix + f.name
     kind = type(f.default)
     if kind is bool:
         if isinstance(value, bool):
             return value
-        raise ConfigError(f'{name}={value!r} must be true or false')
+        raise ConfigError(f'{name}={show(value)} must be true or false')
     if kind is int:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
-            raise ConfigError(f'{name}={value!r} must be an integer')
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or (
+                isinstance(value, float) and not value.is_integer()):
+            raise ConfigError(f'{name}={show(value)} must be an integer')
         return int(value)
     if kind is float:
         if isinstance(value, str) and value.strip().lower() in ('.inf', 'inf', '-.inf', '-inf'):
             return -math.inf if value.strip().startswith('-') else math.inf
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f'{name}={value!r} must be a number')
+            raise ConfigError(f'{name}={show(value)} must be a number')
         return float(value)
     if kind is str:
         if not isinstance(value, str):
-            raise ConfigError(f'{name}={value!r} must be a string')
+            raise ConfigError(f'{name}={show(value)} must be a string')
         return value
     return value
 
@@ -282,13 +346,16 @@ def validate_fields(obj, prefix: str | None = None) -> None:
         name = prefix + f.name
         if isinstance(v, float) and math.isnan(v):
             raise ConfigError(f'{name}=nan is not a number')
+        infinite = md.get('infinite', ())
+        if isinstance(v, float) and math.isinf(v) and v not in infinite:
+            raise ConfigError(f'{name}={show(v)} must be finite')
         if md.get('choices') is not None and v not in md['choices']:
             allowed = ', '.join(str(c) for c in md['choices'])
-            raise ConfigError(f'{name}={v!r} is not allowed; choose one of: {allowed}')
+            raise ConfigError(f'{name}={show(v)} is not allowed; choose one of: {allowed}')
         lo, hi = md.get('lo'), md.get('hi')
-        if lo is not None and (v < lo or (md['lo_open'] and v == lo)):
+        if lo is not None and (v < lo or (md['lo_open'] and v == lo)) and v not in infinite:
             op = '>' if md['lo_open'] else '>='
-            raise ConfigError(f'{name}={v!r} must be {op} {lo}')
-        if hi is not None and (v > hi or (md['hi_open'] and v == hi)):
+            raise ConfigError(f'{name}={show(v)} must be {op} {lo}')
+        if hi is not None and (v > hi or (md['hi_open'] and v == hi)) and v not in infinite:
             op = '<' if md['hi_open'] else '<='
-            raise ConfigError(f'{name}={v!r} must be {op} {hi}')
+            raise ConfigError(f'{name}={show(v)} must be {op} {hi}')

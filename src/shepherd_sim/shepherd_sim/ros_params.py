@@ -13,12 +13,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .camera import CameraConfig
-from .config import (coerce_fields, fields_of, param, ScenarioConfig, validate_fields,
+from .config import (coerce_fields, fields_of, param, ScenarioConfig, show, validate_fields,
                      WorldConfig)
 from .errors import ConfigError
 
 WORLD_PREFIX = 'world.'
 CAMERA_PREFIX = 'camera.'
+# realtime mode: the wall-clock time between steps, control_period / real_time_factor
+WALL_PERIOD = (1e-4, 1e4)   # s, (shortest, longest)
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,46 @@ class SimNodeConfig:
         validate_fields(self, '')
         if not isinstance(self.camera, CameraConfig):
             raise ConfigError(f'camera={self.camera!r} must be a CameraConfig')
+        check_topic('clock_topic', self.clock_topic, empty_ok=True)
+        check_frame('frame_id', self.frame_id)
+
+
+def _first_line(exc) -> str:
+    """Return the reason of an rclpy name exception on one line, without rcl's source file."""
+    text = str(exc).splitlines()[0].removeprefix('Invalid topic name: ').rstrip(':')
+    return text.split(', at /')[0]
+
+
+def check_topic(name: str, topic: str, node: str = 'sim_node', namespace: str = '/',
+                empty_ok: bool = False) -> None:
+    """Refuse a topic name that rclpy would refuse for `node` in `namespace` (ConfigError)."""
+    from rclpy.expand_topic_name import expand_topic_name
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+    from rclpy.validate_topic_name import validate_topic_name
+    if empty_ok and topic == '':
+        return
+    try:
+        validate_topic_name(topic)
+        validate_full_topic_name(expand_topic_name(topic, node, namespace))
+    except Exception as exc:   # rclpy's InvalidTopicNameException, or ValueError from rcl
+        allowed = " ('' = none)" if empty_ok else ''
+        raise ConfigError(f'{name}={show(topic)} is not a ROS topic name{allowed}: '
+                          f'{_first_line(exc)}') from None
+
+
+def check_frame(name: str, frame: str) -> None:
+    """Refuse a frame id that is not a relative ROS name (tf2: no leading '/')."""
+    from rclpy.validate_topic_name import validate_topic_name
+    problem = ''
+    if frame[:1] in ('/', '~') or '{' in frame or '}' in frame:
+        problem = "must not start with '/' or '~' nor hold '{' or '}'"
+    else:
+        try:
+            validate_topic_name(frame)
+        except Exception as exc:
+            problem = _first_line(exc).replace('topic name', 'frame id')
+    if problem:
+        raise ConfigError(f'{name}={show(frame)} is not a frame id: {problem}')
 
 
 @dataclass(frozen=True)
@@ -135,7 +177,20 @@ def build(values: dict) -> tuple[SimNodeConfig, ScenarioConfig]:
     settings = SimNodeConfig(camera=camera,
                              **coerce_fields(SimNodeConfig, groups[SimNodeConfig]))
     scenario = ScenarioConfig.from_dict(dict(groups[ScenarioConfig], world=groups[WorldConfig]))
+    check_together(settings, scenario)
     return settings, scenario
+
+
+def check_together(settings: SimNodeConfig, scenario: ScenarioConfig) -> None:
+    """Check what depends on node settings and scenario at once; ConfigError if bad."""
+    wall = scenario.world.control_period / settings.real_time_factor
+    lo, hi = WALL_PERIOD
+    if not lo <= wall <= hi:
+        raise ConfigError(f'real_time_factor={settings.real_time_factor!r} steps every {wall:g} s '
+                          f'of wall-clock time (world.control_period / real_time_factor); '
+                          f'allowed: {lo:g} to {hi:g} s')
+    if settings.sensing == 'camera':
+        settings.camera.check_budget(scenario.n_shepherds)
 
 
 def current(node) -> dict:
@@ -149,7 +204,10 @@ def from_node(node, changes=()) -> tuple[SimNodeConfig, ScenarioConfig]:
     for p in changes:
         if p.name in values:
             values[p.name] = p.value
-    return build(values)
+    settings, scenario = build(values)
+    check_topic('clock_topic', settings.clock_topic, node.get_name(), node.get_namespace(),
+                empty_ok=True)
+    return settings, scenario
 
 
 def params_yaml(scenario: ScenarioConfig | None = None, settings: SimNodeConfig | None = None,
