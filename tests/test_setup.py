@@ -65,7 +65,8 @@ def test_service_and_action_fields():
     from shepherd_msgs.srv import ResetWorld, StepWorld
     assert _fields(ResetWorld.Request) == {
         'seed': 'uint64', 'n_shepherds': 'uint32', 'n_sheep': 'uint32',
-        'sensor_states': 'uint8', 'noise_p': 'double', 'noise_on': 'string',
+        'sensor_states': 'uint8', 'set_noise': 'boolean', 'noise_p': 'double',
+        'noise_on': 'string',
         'set_goal': 'boolean', 'goal_x': 'double', 'goal_y': 'double'}
     reply = {'success': 'boolean', 'message': 'string', 'tick': 'uint64'}
     assert _fields(ResetWorld.Response) == reply

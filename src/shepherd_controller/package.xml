@@ -13,7 +13,7 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>shepherd_sim</exec_depend>
-  <exec_depend>shepherd_msgs</exec_depend>
+  <exec_depend version_gte="0.2.0">shepherd_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

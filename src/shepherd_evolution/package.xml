@@ -15,7 +15,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>shepherd_controller</exec_depend>
-  <exec_depend>shepherd_msgs</exec_depend>
+  <exec_depend version_gte="0.2.0">shepherd_msgs</exec_depend>
   <exec_depend>shepherd_sim</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>shepherd_msgs</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>Messages, services and actions for the shepherd reproduction of "Shepherding with robots that do not compute" (SI units, REP 103).</description>
   <maintainer email="shepherd-dev@example.com">shepherd developers</maintainer>
   <license>Apache-2.0</license>

@@ -1,6 +1,7 @@
 """Conversions, parameter tables, config files, launch files and snapshots (no processes)."""
 import math
 from pathlib import Path
+import re
 
 import numpy as np
 import pytest
@@ -28,12 +29,19 @@ def test_check_command():
 
 
 def test_reset_changes_keep_values():
-    assert conv.reset_changes(ResetWorld.Request(seed=3, noise_p=-1.0)) == {}
-    req = ResetWorld.Request(n_shepherds=4, n_sheep=7, sensor_states=6, noise_p=0.2,
-                             noise_on='goal', set_goal=True, goal_x=1.0, goal_y=-2.0)
+    assert ResetWorld.Request.INTERFACE_VERSION == 2
+    assert conv.reset_changes(ResetWorld.Request(seed=3)) == {}   # every default keeps
+    req = ResetWorld.Request(n_shepherds=4, n_sheep=7, sensor_states=6, set_noise=True,
+                             noise_p=0.2, noise_on='goal', set_goal=True, goal_x=1.0, goal_y=-2.0)
     assert conv.reset_changes(req) == {
         'n_shepherds': 4, 'n_sheep': 7, 'sensor_states': 6, 'sensor_noise': 0.2,
         'sensor_noise_on': 'goal', 'goal_x': 1.0, 'goal_y': -2.0}
+    assert conv.reset_changes(ResetWorld.Request(set_noise=True)) == {'sensor_noise': 0.0}
+    for fields, needle in (({'noise_p': 0.3}, 'noise_p=0.3 needs set_noise: true'),
+                           ({'noise_p': math.nan}, 'noise_p=nan needs set_noise: true'),
+                           ({'goal_x': 2.0}, 'goal (2.0, 0.0) needs set_goal: true')):
+        with pytest.raises(ConfigError, match=re.escape(needle)):
+            conv.reset_changes(ResetWorld.Request(**fields))
 
 
 def test_world_state_round_trip_is_exact():

@@ -89,10 +89,11 @@ class ControllerNode(Node):
         params = conv.controller_from_parameters(values['controller'],
                                                  values['controller_values'])
         kind = controller_kind(params)
-        index = key = None
-        if kind.observes == WORLD_STATE:
-            index = conv.robot_index(values['index'], self.get_namespace())
-            key = noise_key(conv.check_seed(values['seed']))
+        index, seed = conv.check_index(values['index']), conv.check_seed(values['seed'])
+        key = None
+        if kind.observes == WORLD_STATE:   # only a computing kind needs its robot and seed
+            index = conv.robot_index(index, self.get_namespace())
+            key = noise_key(seed)
         return (params, kind, index, key), conv.check_output(values['output'])
 
     def _set_observation(self):
@@ -128,7 +129,7 @@ class ControllerNode(Node):
         try:
             left, right = self._kind.wheels(Observation(index=0, tick=msg.tick,
                                                         reading=msg.reading))
-        except (ValueError, ConfigError) as exc:
+        except Exception as exc:   # a reading the controller cannot answer: never the end
             self.get_logger().warning(f'tick {msg.tick}: {exc}; no command sent',
                                       throttle_duration_sec=1.0)
             return
@@ -146,7 +147,7 @@ class ControllerNode(Node):
         self._cue = None
         try:
             left, right = self._kind.wheels(conv.observation(state, self._index, self._key))
-        except ConfigError as exc:
+        except Exception as exc:   # e.g. a malformed world state: no command, never the end
             self.get_logger().warning(f'tick {cue.tick}: {exc}; no command sent',
                                       throttle_duration_sec=1.0)
             return
@@ -166,6 +167,10 @@ class ControllerNode(Node):
             (new, kind, index, key), output = self._configured(params)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
+        except Exception as exc:   # unexpected: refused, logged once, the node goes on
+            reason = f'unexpected {type(exc).__name__}: {" ".join(str(exc).split())}'
+            self.get_logger().error(f'set parameters failed: {reason}')
+            return SetParametersResult(successful=False, reason=reason)
         if new != self._params:
             self.get_logger().info(f'controller {kind.name}: '
                                    f'{list(getattr(new, "values", None) or new.params)}')

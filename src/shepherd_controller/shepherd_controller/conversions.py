@@ -7,6 +7,7 @@ from __future__ import annotations
 from geometry_msgs.msg import Twist
 from shepherd_msgs.msg import WheelCommand, WorldState
 from shepherd_sim import paper
+from shepherd_sim.config import show
 from shepherd_sim.errors import ConfigError
 
 from .kinds import Observation
@@ -25,10 +26,12 @@ def controller_from_parameters(controller: str, values) -> ControllerParams:
     Non-empty `controller_values` (8 or 12 numbers in [-1, 1], Eq. 2 order) win over
     `controller` (a preset name such as `table1`, or the path of a controller YAML file).
     """
+    if isinstance(values, (str, bytes, bool, int, float)):
+        raise ConfigError(f'controller_values={show(values)} must be a list of numbers')
     values = [] if values is None else list(values)
     if values:
-        if any(isinstance(v, (bool, str)) for v in values):
-            raise ConfigError(f'controller_values={values!r} must be numbers')
+        if any(isinstance(v, (bool, str, bytes)) for v in values):
+            raise ConfigError(f'controller_values={show(values)} must be numbers')
         return ControllerParams(tuple(float(v) for v in values), name='controller_values')
     if not isinstance(controller, str) or not controller:
         raise ConfigError('controller must be a preset name or a controller YAML file, '
@@ -36,12 +39,18 @@ def controller_from_parameters(controller: str, values) -> ControllerParams:
     return load_controller(controller)
 
 
+def check_index(index) -> int:
+    """Check the `index` parameter: an integer >= 0, or -1 (from the namespace)."""
+    if isinstance(index, bool) or not isinstance(index, int) or index < -1:
+        raise ConfigError(f'index={show(index)} must be an integer >= 0, or -1 (from the '
+                          'namespace)')
+    return index
+
+
 def robot_index(index, namespace: str) -> int:
     """Return this robot's index in world_state: `index` if >= 0, else i of shepherd_<i>."""
     from shepherd_sim.conversions import ROBOT_PREFIX
-    if isinstance(index, bool) or not isinstance(index, int) or index < -1:
-        raise ConfigError(f'index={index!r} must be an integer >= 0, or -1 (from the namespace)')
-    if index >= 0:
+    if check_index(index) >= 0:
         return index
     last = namespace.rstrip('/').rsplit('/', 1)[-1]
     number = last[len(ROBOT_PREFIX):]
@@ -52,8 +61,9 @@ def robot_index(index, namespace: str) -> int:
 
 
 def check_seed(seed) -> int:
+    """Check the `seed` parameter: an integer >= 0 (a trial's seed)."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f'seed={seed!r} must be an integer >= 0')
+        raise ConfigError(f'seed={show(seed)} must be an integer >= 0')
     return seed
 
 
@@ -69,8 +79,9 @@ def observation(msg: WorldState, index: int, key: int) -> Observation:
 
 
 def check_output(output) -> str:
-    if output not in OUTPUTS:
-        raise ConfigError(f'output={output!r} is not allowed; choose one of: {", ".join(OUTPUTS)}')
+    if not isinstance(output, str) or output not in OUTPUTS:
+        raise ConfigError(f'output={show(output)} is not allowed; choose one of: '
+                          f'{", ".join(OUTPUTS)}')
     return output
 
 

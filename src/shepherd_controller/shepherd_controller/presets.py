@@ -25,7 +25,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from shepherd_sim import paper
-from shepherd_sim.config import load_yaml
+from shepherd_sim.config import load_yaml, show
 from shepherd_sim.errors import ConfigError
 
 from .policy import ControllerParams
@@ -49,8 +49,12 @@ def load_controller(spec: str):
         return BUILTIN[spec]
     if '/' not in spec and not spec.endswith(('.yaml', '.yml')):
         path = PRESET_DIR / f'{spec}.yaml'
-        if not path.exists():
-            raise ConfigError(f'controller {spec!r} is neither a preset '
+        try:
+            found = path.is_file()
+        except (OSError, ValueError):   # a name too long for a file, or with a NUL
+            found = False
+        if not found:
+            raise ConfigError(f'controller {show(spec)} is neither a preset '
                               f'({", ".join(preset_names())}) nor a .yaml file')
         return read_controller(path)
     return read_controller(Path(spec))

@@ -508,8 +508,8 @@ class SimClient:
     # requests
 
     def reset(self, seed: int, timeout: float = 30.0, **fields):
-        """reset_world with `seed`; other ResetWorld fields keep the sim's values by default."""
-        req = self._types['ResetWorld'].Request(seed=int(seed), noise_p=-1.0)
+        """reset_world with `seed`; the ResetWorld fields not given keep the sim's values."""
+        req = self._types['ResetWorld'].Request(seed=int(seed))
         for key, value in fields.items():
             setattr(req, key, value)
         self._seen.clear()

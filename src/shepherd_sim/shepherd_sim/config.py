@@ -239,8 +239,9 @@ def read_text(path: str | Path, what: str) -> str:
     """Text of a file; a missing or unreadable file is a one-line ConfigError naming `what`."""
     try:
         return Path(path).read_text()
-    except OSError as exc:
-        raise ConfigError(f'cannot read {what} {str(path)!r}: {exc.strerror}') from None
+    except (OSError, ValueError) as exc:   # ValueError: not UTF-8 text, or a NUL in the path
+        reason = getattr(exc, 'strerror', None) or ' '.join(str(exc).split())
+        raise ConfigError(f'cannot read {what} {show(str(path))}: {reason}') from None
 
 
 def parse_yaml(text: str, source: str):

@@ -25,6 +25,8 @@ from shepherd_msgs.msg import LineOfSight, TrialResult, WorldState
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from .errors import ConfigError
+
 ROBOT_PREFIX = 'shepherd_'
 LINE_OF_SIGHT = 'line_of_sight'
 CAMERA_IMAGE = 'camera/image_raw'   # sensing: camera, instead of line_of_sight
@@ -217,7 +219,11 @@ def _robot_order(name: str):
 # --- reset requests ------------------------------------------------------------------
 
 def reset_changes(request) -> dict:
-    """Return the ScenarioConfig changes of a ResetWorld request ("keep" values left out)."""
+    """Return the ScenarioConfig changes of a ResetWorld request (fields at their default keep).
+
+    A value given without its flag (noise_p without set_noise, a goal without set_goal) is a
+    ConfigError rather than silently ignored.
+    """
     changes = {}
     if request.n_shepherds:
         changes['n_shepherds'] = int(request.n_shepherds)
@@ -225,13 +231,19 @@ def reset_changes(request) -> dict:
         changes['n_sheep'] = int(request.n_sheep)
     if request.sensor_states:
         changes['sensor_states'] = int(request.sensor_states)
-    if not request.noise_p < 0:  # NaN is not "keep": the config rejects it
+    if request.set_noise:
         changes['sensor_noise'] = float(request.noise_p)
+    elif request.noise_p != 0.0:   # NaN too
+        raise ConfigError(f'noise_p={request.noise_p!r} needs set_noise: true (without it the '
+                          'noise is kept and noise_p must be 0)')
     if request.noise_on:
         changes['sensor_noise_on'] = request.noise_on
     if request.set_goal:
         changes['goal_x'] = float(request.goal_x)
         changes['goal_y'] = float(request.goal_y)
+    elif request.goal_x != 0.0 or request.goal_y != 0.0:
+        raise ConfigError(f'goal ({request.goal_x!r}, {request.goal_y!r}) needs set_goal: true '
+                          '(without it the goal is kept and goal_x, goal_y must be 0)')
     return changes
 
 

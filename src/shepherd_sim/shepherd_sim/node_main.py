@@ -8,9 +8,12 @@ a KeyboardInterrupt raised inside a callback of the C++ EventsExecutor aborts th
 """
 from __future__ import annotations
 
+import contextlib
 import os
+import re
 import signal
 import sys
+import tempfile
 from typing import Callable, Sequence
 
 import rclpy
@@ -71,15 +74,68 @@ class StopSignals:
             signal.signal(sig, handler)
 
 
+def params_files(args=None) -> list[str]:
+    """Return the --params-file arguments of the ROS arguments in `args` (else sys.argv)."""
+    argv = list(sys.argv if args is None else args)
+    out, ros = [], False
+    for k, arg in enumerate(argv):
+        if arg == '--ros-args':
+            ros = True
+        elif arg == '--':
+            ros = False
+        elif ros and arg == '--params-file' and k + 1 < len(argv):
+            out.append(argv[k + 1])
+    return out
+
+
+def check_params_files(args=None) -> None:
+    """Read each --params-file: a missing file or invalid YAML is a one-line ConfigError."""
+    from .config import load_yaml
+    for path in params_files(args):
+        load_yaml(path, 'params file')
+
+
+def rcl_reason(exc: BaseException) -> str:
+    """Return rcl's error on one line, without the C source locations it appends."""
+    return re.sub(r', at /\S+:\d+', '', ' '.join(str(exc).split()))
+
+
+@contextlib.contextmanager
+def held_stderr():
+    """Hold back what C code writes to stderr (fd 2); yield a list that gets the text at exit."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    text = []
+    with tempfile.TemporaryFile() as held:
+        os.dup2(held.fileno(), 2)
+        try:
+            yield text
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            held.seek(0)
+            text.append(held.read().decode(errors='replace'))
+
+
 def run_nodes(prog: str, make_nodes: Callable[[], Sequence], args=None,
               make_executor: Callable = fast_executor) -> int:
     """Init rclpy, build the nodes, spin them; return the exit status (2 for user errors)."""
     from rclpy.signals import SignalHandlerOptions
     try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as exc:  # malformed --ros-args
+        check_params_files(args)
+    except ShepherdError as exc:
         print(f'{prog}: {" ".join(str(exc).split())}', file=sys.stderr)
         return 2
+    with held_stderr() as logged:   # rcl logs its own error lines before raising
+        try:
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+            failed = None
+        except Exception as exc:  # malformed --ros-args, a params file rcl cannot take
+            failed = exc
+    if failed is not None:
+        print(f'{prog}: {rcl_reason(failed)}', file=sys.stderr)
+        return 2
+    sys.stderr.write(''.join(logged))
     nodes = []
     stop = StopSignals()
     try:

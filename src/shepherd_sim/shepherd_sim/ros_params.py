@@ -21,6 +21,9 @@ WORLD_PREFIX = 'world.'
 CAMERA_PREFIX = 'camera.'
 # realtime mode: the wall-clock time between steps, control_period / real_time_factor
 WALL_PERIOD = (1e-4, 1e4)   # s, (shortest, longest)
+# Shepherds of one sim node: each is a topic pair the node creates at reset (500 pairs took
+# 1.2 s on a 2-core AMD EPYC, 2026-12-19) and a controller node on the graph.
+MAX_SHEPHERDS = 256
 
 
 @dataclass(frozen=True)
@@ -183,6 +186,9 @@ def build(values: dict) -> tuple[SimNodeConfig, ScenarioConfig]:
 
 def check_together(settings: SimNodeConfig, scenario: ScenarioConfig) -> None:
     """Check what depends on node settings and scenario at once; ConfigError if bad."""
+    if scenario.n_shepherds > MAX_SHEPHERDS:
+        raise ConfigError(f'n_shepherds={show(scenario.n_shepherds)}: a sim node runs at most '
+                          f'{MAX_SHEPHERDS} shepherds (a topic pair and a controller each)')
     wall = scenario.world.control_period / settings.real_time_factor
     lo, hi = WALL_PERIOD
     if not lo <= wall <= hi:
@@ -191,6 +197,18 @@ def check_together(settings: SimNodeConfig, scenario: ScenarioConfig) -> None:
                           f'allowed: {lo:g} to {hi:g} s')
     if settings.sensing == 'camera':
         settings.camera.check_budget(scenario.n_shepherds)
+
+
+def check_overrides(node) -> None:
+    """Refuse a parameter that a params file or -p gave `node` but the node does not have."""
+    import difflib
+    unknown = sorted(name for name in node._parameter_overrides
+                     if not node.has_parameter(name) and not name.startswith('qos_overrides.'))
+    if unknown:
+        close = difflib.get_close_matches(unknown[0], names(), n=1)
+        hint = f'; did you mean {close[0]}?' if close else '; see `ros2 param list`'
+        raise ConfigError(f'unknown parameter {show(unknown[0])} (from --params-file or -p) for '
+                          f'{node.get_fully_qualified_name()}{hint}')
 
 
 def current(node) -> dict:

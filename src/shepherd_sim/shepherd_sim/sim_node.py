@@ -14,12 +14,20 @@ only when each of them has written the trial's per-tick messages up to tick k -
 `recorder_lead` (`shepherd_sim.recorder_gate`); a recorder that holds it for `lost_after` s
 is declared lost.
 Parameters: `shepherd_sim.ros_params`; messages: `shepherd_sim.conversions`.
+
+Bad input never ends the node: every value is checked where it enters (a refusal names it),
+and an unexpected exception in a service, action, parameter, timer or topic callback is
+logged once and becomes a refusal (success false, with the message). reset_world builds the
+new world on a worker thread, so a large reset never blocks the executor.
 """
 from __future__ import annotations
 
+import concurrent.futures
 from dataclasses import dataclass
+import inspect
 import math
 import sys
+import threading
 import time
 
 from geometry_msgs.msg import PoseArray
@@ -66,12 +74,34 @@ class _Run:
     last_feedback: float = 0.0
 
 
+@dataclass
+class _Steps:
+    """step_world on a paused run: advance it to tick `target`, then pause again."""
+
+    target: int
+    future: Future
+
+
+@dataclass
+class _Build:
+    """A world that reset_world builds on a worker thread; `done` resolves when it is ready."""
+
+    work: concurrent.futures.Future
+    done: Future
+
+
+def one_line(exc: BaseException) -> str:
+    """Return an exception as one line: its type and message."""
+    return f'{type(exc).__name__}: {" ".join(str(exc).split())}'
+
+
 class SimNode(Node):
     """Wraps `shepherd_sim.world.World` (see the module docstring)."""
 
     def __init__(self):
         super().__init__('sim_node')
         ros_params.declare(self)
+        ros_params.check_overrides(self)
         self._settings, scenario = ros_params.from_node(self)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._control = ReentrantCallbackGroup()  # services and action may await a run
@@ -88,24 +118,65 @@ class SimNode(Node):
         self._hold_start = 0.0
         self._hold_checked = 0.0
         self.create_subscription(RecorderProgress, conv.RECORDER_PROGRESS,
-                                 self._on_recorder_progress, conv.RECORDER_PROGRESS_QOS)
+                                 self._guarded('recorder_progress', self._on_recorder_progress),
+                                 conv.RECORDER_PROGRESS_QOS)
         self._camera = None
-        self.create_service(ResetWorld, 'reset_world', self._on_reset,
-                            callback_group=self._control)
-        self.create_service(StepWorld, 'step_world', self._on_step_world,
-                            callback_group=self._control)
-        self.create_service(SetBool, 'pause', self._on_pause, callback_group=self._control)
+        self._serve(ResetWorld, 'reset_world', self._on_reset)
+        self._serve(StepWorld, 'step_world', self._on_step_world)
+        self._serve(SetBool, 'pause', self._on_pause)
         self._action = ActionServer(self, SimulateSteps, 'simulate_steps', self._execute,
                                     goal_callback=self._on_goal, cancel_callback=self._on_cancel,
                                     callback_group=self._control, result_timeout=RESULT_TIMEOUT)
         self._watchdog = None
         self._stepper = None
         self._run = None
+        self._steps = None           # _Steps: step_world advancing a paused run
+        self._build = None           # _Build: reset_world building the next world
         self._paused = False
         self._warned = {}
         self._install(World(scenario, self._settings.seed, self._settings.engine),
                       self._settings)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    # --- callbacks that never end the node ---------------------------------------------
+
+    def _unexpected(self, where: str, exc: BaseException) -> str:
+        """Log an unexpected exception of a callback once; return the refusal's message."""
+        text = f'{where} failed: {one_line(exc)}'
+        self.get_logger().error(text)
+        return text
+
+    def _serve(self, kind, name: str, handler):
+        """Create service `name`; an exception in `handler` becomes a refusal."""
+        async def callback(request, response):
+            try:
+                result = handler(request, response)
+                return (await result) if inspect.isawaitable(result) else result
+            except Exception as exc:
+                response.success = False
+                response.message = self._unexpected(name, exc)
+                if hasattr(response, 'tick'):
+                    response.tick = self._world.tick
+                return response
+        return self.create_service(kind, name, callback, callback_group=self._control)
+
+    def _guarded(self, name: str, callback):
+        """Wrap a topic callback: an exception is logged (throttled) and the message dropped."""
+        def guarded(msg):
+            try:
+                callback(msg)
+            except Exception as exc:
+                self._warn(('unexpected', name), f'{name}: message dropped after {one_line(exc)}')
+        return guarded
+
+    def _guarded_timer(self, name: str, callback):
+        """Wrap a timer callback: an exception is logged (throttled), the timer goes on."""
+        def guarded():
+            try:
+                callback()
+            except Exception as exc:
+                self._warn(('unexpected', name), f'{name} failed: {one_line(exc)}')
+        return guarded
 
     # --- building the world --------------------------------------------------------
 
@@ -158,7 +229,8 @@ class SimNode(Node):
                                             conv.LOCKSTEP_QOS)
             sub = self.create_subscription(
                 WheelCommand, conv.robot_topic(i, conv.WHEEL_CMD),
-                lambda msg, i=i: self._on_wheel_cmd(i, msg), conv.LOCKSTEP_QOS)
+                self._guarded(conv.robot_topic(i, conv.WHEEL_CMD),
+                              lambda msg, i=i: self._on_wheel_cmd(i, msg)), conv.LOCKSTEP_QOS)
             self._robots.append((pub, sub))
 
     def _set_clock_topic(self, topic):
@@ -192,17 +264,21 @@ class SimNode(Node):
             if timer is not None:
                 self.destroy_timer(timer)
         self._watchdog = self.create_timer(min(0.05, max(0.001, s.timeout / 10)),
-                                           self._on_watchdog, clock=self._steady)
+                                           self._guarded_timer('watchdog', self._on_watchdog),
+                                           clock=self._steady)
         self._stepper = None
         if self._mode == 'realtime':
             period = self._world.scenario.world.control_period / s.real_time_factor
-            self._stepper = self.create_timer(period, self._on_stepper, clock=self._steady)
+            self._stepper = self.create_timer(
+                period, self._guarded_timer('stepper', self._on_stepper), clock=self._steady)
 
     # --- stepping ------------------------------------------------------------------
 
     def _start_run(self, steps, ignore_pause=False, goal_handle=None):
         """Begin advancing `steps` ticks (0 = to the end): (future, '') or (None, reason)."""
         w = self._world
+        if self._build is not None:
+            return None, 'busy: reset_world is building a new trial'
         if self._run is not None:
             return None, f'busy: already running to tick {self._run.target}'
         if w.done:
@@ -218,7 +294,8 @@ class SimNode(Node):
         return run.future, ''
 
     def _halted(self):
-        return self._paused and not self._run.ignore_pause
+        """Tell whether the current run waits for pause false (step_world steps it anyway)."""
+        return self._paused and not self._run.ignore_pause and self._steps is None
 
     def _connected(self):
         return not self._unconnected()
@@ -295,6 +372,9 @@ class SimNode(Node):
             self._advance()
 
     def _on_watchdog(self):
+        build = self._build
+        if build is not None and build.work.done() and not build.done.done():
+            build.done.set_result(None)
         run = self._run
         if run is None:
             return
@@ -423,6 +503,11 @@ class SimNode(Node):
         self._publish_state(viz=w.done or w.tick % self._settings.publish_every == 0)
         if w.done:
             self._result_pub.publish(self._trial_result())
+        steps = self._steps
+        if steps is not None and w.tick >= steps.target:
+            self._steps = None
+            steps.future.set_result((True, f'reached tick {w.tick}'
+                                     + (' (end of the trial)' if w.done else '')))
         run = self._run
         if run is None:
             return
@@ -449,10 +534,12 @@ class SimNode(Node):
 
     def _finish_run(self, success, message):
         run, self._run = self._run, None
+        steps, self._steps = self._steps, None
         self._waiting = False
         self._holding = False
-        if run is not None and not run.future.done():
-            run.future.set_result((success, message))
+        for future in (run.future if run else None, steps.future if steps else None):
+            if future is not None and not future.done():
+                future.set_result((success, message))
 
     # --- publishing ------------------------------------------------------------------
 
@@ -489,18 +576,28 @@ class SimNode(Node):
 
     # --- services and action -----------------------------------------------------------
 
-    def _on_reset(self, request, response):
+    async def _on_reset(self, request, response):
+        response.tick = self._world.tick
+        if self._build is not None:
+            response.success = False
+            response.message = 'busy: reset_world is building a new trial'
+            return response
         try:
             settings, base = ros_params.from_node(self)
             changes = conv.reset_changes(request)
             scenario = base.replace(**changes)
-            world = World(scenario, request.seed, settings.engine)
+            ros_params.check_together(settings, scenario)
+            world = await self._build_world(scenario, request.seed, settings.engine)
         except ConfigError as exc:
             response.success, response.message = False, str(exc)
             response.tick = self._world.tick
             return response
         if self._run is not None:
             self._finish_run(False, 'interrupted by reset_world')
+        try:   # parameters set while the world was built apply too
+            settings, _ = ros_params.from_node(self)
+        except ConfigError:
+            pass
         self._settings = settings
         self._install(world, settings)
         self._sync_parameters(changes, request.seed)
@@ -508,6 +605,23 @@ class SimNode(Node):
         response.message = (f'new trial: seed {world.seed}, {world.n_shepherds} shepherds, '
                             f'{world.n_sheep} sheep, {world.ticks} ticks')
         return response
+
+    async def _build_world(self, scenario, seed, engine):
+        """Build a World on a worker thread while the executor goes on serving."""
+        work = concurrent.futures.Future()
+
+        def build():
+            try:
+                work.set_result(World(scenario, seed, engine))
+            except BaseException as exc:   # MemoryError too: the caller refuses the reset
+                work.set_exception(exc)
+        self._build = _Build(work, Future())
+        threading.Thread(target=build, name='reset_world', daemon=True).start()
+        try:
+            await self._build.done   # the watchdog resolves it
+        finally:
+            self._build = None
+        return work.result()
 
     def _sync_parameters(self, changes, seed):
         """Keep the parameters equal to the trial that reset_world built."""
@@ -521,7 +635,16 @@ class SimNode(Node):
 
     async def _on_step_world(self, request, response):
         response.success, response.message = True, 'nothing to do (steps = 0)'
-        if request.steps:
+        run = self._run
+        if not request.steps:
+            pass
+        elif run is not None and self._halted() and self._build is None:
+            # a paused run (autostart, pause, simulate_steps): advance it, then pause again
+            self._steps = _Steps(min(run.target, self._world.tick + int(request.steps)), Future())
+            future = self._steps.future
+            self._resume()
+            response.success, response.message = await future
+        else:
             future, error = self._start_run(request.steps, ignore_pause=True)
             if future is None:
                 response.success, response.message = False, error
@@ -533,21 +656,20 @@ class SimNode(Node):
     def _on_pause(self, request, response):
         self._paused = bool(request.data)
         w = self._world
+        error = ''
         if self._paused:
             response.message = f'paused at tick {w.tick}'
         elif self._run is None:
             future, error = self._start_run(0)
             response.message = error or f'running from tick {w.tick} to the end of the trial'
         else:
-            if self._run.started and not self._waiting:
-                self._begin_tick()
+            self._resume()
             response.message = f'resumed at tick {w.tick}'
-        response.success = True
+        response.success = not error
         return response
 
     def _on_goal(self, goal_request):
-        if self._run is not None or self._world.done:
-            return GoalResponse.REJECT
+        """Accept every goal: one that cannot run is aborted with its reason (_execute)."""
         return GoalResponse.ACCEPT
 
     def _on_cancel(self, goal_handle):
@@ -556,11 +678,15 @@ class SimNode(Node):
         return CancelResponse.ACCEPT
 
     async def _execute(self, goal_handle):
-        future, error = self._start_run(goal_handle.request.steps, goal_handle=goal_handle)
-        if future is None:
-            success, message = False, error
-        else:
-            success, message = await future
+        try:
+            future, error = self._start_run(goal_handle.request.steps, goal_handle=goal_handle)
+            if future is None:
+                self.get_logger().warning(f'simulate_steps goal refused: {error}')
+                success, message = False, error
+            else:
+                success, message = await future
+        except Exception as exc:
+            success, message = False, self._unexpected('simulate_steps', exc)
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
         elif success:
@@ -577,6 +703,9 @@ class SimNode(Node):
             settings, _ = ros_params.from_node(self, params)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
+        except Exception as exc:
+            return SetParametersResult(successful=False,
+                                       reason=self._unexpected('set parameters', exc))
         old, self._settings = self._settings, settings
         if (settings.timeout, settings.real_time_factor) != (old.timeout, old.real_time_factor):
             self._set_timers()

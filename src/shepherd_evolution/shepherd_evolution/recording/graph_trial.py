@@ -149,7 +149,7 @@ class GraphTrial:
             req = ResetWorld.Request(seed=int(seed), n_shepherds=scenario.n_shepherds,
                                      n_sheep=scenario.n_sheep,
                                      sensor_states=scenario.sensor_states,
-                                     noise_p=float(scenario.sensor_noise),
+                                     set_noise=True, noise_p=float(scenario.sensor_noise),
                                      noise_on=scenario.sensor_noise_on)
             res = _wait(self.reset.call_async(req), self.graph_timeout, self.reset.srv_name)
             if not res.success:
