@@ -149,7 +149,7 @@ class Target:
         """The invariants: alive, answering within ANSWER_TIMEOUT, finite, one-line refusals."""
         try:
             self._check()
-        except Exception as exc:
+        except Exception as exc:   # noqa: B902 (any failure, with the inputs that led to it)
             raise AssertionError(f'{exc} after the inputs {getattr(self, "recent", [])}') \
                 from exc
 
@@ -190,6 +190,7 @@ def machine(target: Target):
     pause_client = c.node.create_client(SetBool, 'pause')
 
     class SimFuzz(RuleBasedStateMachine):
+
         @initialize()
         def clean(self):
             target.restore()
@@ -206,7 +207,8 @@ def machine(target: Target):
 
         @rule(steps=st.one_of(st.integers(0, 20), st.integers(0, UINT64)))
         def step_world(self, steps):
-            target.send(f'step_world {steps}', step_client.call_async(StepWorld.Request(steps=steps)))
+            req = StepWorld.Request(steps=steps)
+            target.send(f'step_world {steps}', step_client.call_async(req))
 
         @rule(paused=st.booleans())
         def pause(self, paused):
@@ -214,7 +216,8 @@ def machine(target: Target):
 
         @rule(steps=st.one_of(st.integers(0, 20), st.integers(0, UINT64)))
         def simulate_steps(self, steps):
-            target.send(f'simulate_steps {steps}', action.send_goal_async(SimulateSteps.Goal(steps=steps)))
+            goal = SimulateSteps.Goal(steps=steps)
+            target.send(f'simulate_steps {steps}', action.send_goal_async(goal))
 
         @rule(name=st.sampled_from(target.sim_names), value=values)
         def set_sim_parameter(self, name, value):

@@ -15,10 +15,10 @@ SIM = {'n_shepherds': 2, 'n_sheep': 3, 'duration': 2.0, 'seed': 3, 'timeout': 0.
        'lost_after': 4.0}
 
 
-def test_fuzzed_graph_stays_alive_finite_and_then_gives_the_reference(make_graph, ref,
-                                                                        other_domain_id):
-    node_params = {k: v for k, v in SIM.items() if k not in ('n_shepherds', 'n_sheep',
-                                                             'duration', 'seed')}
+def test_fuzzed_graph_stays_alive_finite_and_then_gives_the_reference(
+        make_graph, ref, other_domain_id):
+    counts = ('n_shepherds', 'n_sheep', 'duration', 'seed')
+    node_params = {k: v for k, v in SIM.items() if k not in counts}
     g = make_graph(shepherds=SIM['n_shepherds'], sheep=SIM['n_sheep'],
                    duration=SIM['duration'], seed=SIM['seed'], processes='separate',
                    domain_id=other_domain_id, sim_params=node_params, tag='fuzz')

@@ -1,5 +1,6 @@
 """Scenario configuration: defaults from the paper, YAML, bad values."""
 import math
+import re
 
 import pytest
 
@@ -61,3 +62,46 @@ def test_start_disc_too_small_for_the_robots():
     from shepherd_sim.spawn import initial_state
     with pytest.raises(ConfigError, match='cannot place'):
         initial_state(ScenarioConfig(n_sheep=100, start_radius=0.1), 1)
+
+
+
+@pytest.mark.parametrize('cls, data, needle', [
+    (ScenarioConfig, {'goal_x': math.inf}, 'goal_x=inf must be finite'),
+    (ScenarioConfig, {'goal_x': '.inf'}, 'goal_x=inf must be finite'),
+    (ScenarioConfig, {'goal_x': 1e300}, 'goal_x=1e+300 must be <= 100000.0'),
+    (ScenarioConfig, {'duration': 1e9}, 'duration=1000000000.0 must be <= 100000000.0'),
+    (ScenarioConfig, {'n_sheep': math.inf}, 'n_sheep=inf must be an integer'),
+    (ScenarioConfig, {'n_sheep': math.nan}, 'n_sheep=nan must be an integer'),
+    (ScenarioConfig, {'n_sheep': 1e300}, 'cannot place n_shepherds + n_sheep = 1e+300 robots'),
+    (ScenarioConfig, {'duration': 1e8, 'world': {'dt': 1e-6, 'control_period': 1e-6}},
+     'ticks of world.control_period=1e-06; at most 1000000000'),
+    (WorldConfig, {'sheep_u': math.inf}, 'world.sheep_u=inf must be finite'),
+    (WorldConfig, {'sheep_min_speed': math.inf}, 'world.sheep_min_speed=inf must be finite'),
+    (WorldConfig, {'c_shepherd': 1e300}, 'world.c_shepherd=1e+300 must be <= 1000000.0'),
+    (WorldConfig, {'axle': 1e-300}, 'world.axle=1e-300 must be >= 1e-06'),
+    (WorldConfig, {'dt': 1e300}, 'world.dt=1e+300 must be <= 1000.0'),
+    (WorldConfig, {'dt': 0.2}, 'must be an integer multiple of dt=0.2'),
+    (WorldConfig, {'dt': 1e-5}, 'is 10000 physics steps of dt=1e-05; at most 1000'),
+])
+def test_every_float_is_finite_and_bounded(cls, data, needle):
+    with pytest.raises(ConfigError, match=re.escape(needle)):
+        cls.from_dict(data) if cls is ScenarioConfig else cls(**data)
+
+
+def test_infinity_where_it_means_none():
+    world = WorldConfig(sheep_min_speed=-math.inf, sheep_shepherd_range=math.inf,
+                        sheep_sheep_range=math.inf)
+    assert world.sheep_shepherd_range == math.inf
+
+
+def test_counts_that_cannot_be_placed_fail_before_any_sampling():
+    from shepherd_sim.spawn import max_robots
+    fit = max_robots(2.0, 0.037)
+    assert fit == int(0.3 * (2.037 / 0.037) ** 2)
+    from shepherd_sim.spawn import initial_state
+    _, pos, _ = initial_state(ScenarioConfig(n_shepherds=10, n_sheep=fit - 10), 1)
+    assert len(pos) == fit                                     # the most that fit: placed
+    with pytest.raises(ConfigError, match=re.escape(f'at most {fit} fit')):
+        ScenarioConfig(n_shepherds=10, n_sheep=fit - 9)
+    with pytest.raises(ConfigError, match=re.escape('at most 5000')):
+        ScenarioConfig(n_shepherds=10, n_sheep=100000, start_radius=1000.0)

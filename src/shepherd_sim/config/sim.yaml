@@ -23,7 +23,7 @@
     frame_id: world  # frame of poses and markers
     clock_topic: /clock  # topic of the simulated clock; '' = do not publish (read at reset)
     sensing: direct  # direct: publish each shepherd's line_of_sight reading; camera: publish its camera/image_raw image instead (read at reset)
-    n_shepherds: 10  # m, number of shepherds
+    n_shepherds: 10  # m, number of shepherds (m + n robots must fit the start disc)
     n_sheep: 20  # n, number of sheep
     sensor_states: 4  # sensor model: 4 (Eq. 1) or 6 with goal sensor (Eq. 8)
     duration: 1500.0  # trial length [s]
@@ -63,8 +63,8 @@
       sheep_u: 0.02  # constant forward speed u (Eq. 4) [m/s]
       c_shepherd: 450.0  # repulsion c_k of a shepherd (Eq. 3) [force*unit^2]
       c_sheep: 100.0  # repulsion c_k of a sheep (Eq. 3) [force*unit^2]
-      sheep_shepherd_range: 0.5  # sheep ignore shepherds beyond this range [m]
-      sheep_sheep_range: 0.1  # sheep ignore other sheep beyond this range [m]
+      sheep_shepherd_range: 0.5  # sheep ignore shepherds beyond this range (.inf = none) [m]
+      sheep_sheep_range: 0.1  # sheep ignore other sheep beyond this range (.inf = none) [m]
       sheep_fear_overrides: true  # a shepherd within sheep_shepherd_range makes a sheep ignore other sheep
       sheep_occlusion: false  # sheep perceive only agents not hidden behind others
       sheep_min_speed: -.inf  # lower clip of the sheep forward speed (0 = never reverse) [m/s]
