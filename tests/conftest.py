@@ -73,7 +73,8 @@ LONG_FILES = ('sim/test_engines.py', 'evolution/test_multinode.py', 'evolution/t
               'ros/test_launch_files.py', 'ros/test_recording_complete.py',
               'evolution/test_concurrent_runs.py', 'ros/test_live_view.py', 'ros/test_load.py',
               'ros/test_faults.py', 'ros/test_run_cli.py', 'ros/test_camera_sensing.py',
-              'ros/test_reset_and_params.py', 'evolution/test_cli_evolve.py')
+              'ros/test_hostile_input.py', 'ros/test_reset_and_params.py',
+              'evolution/test_cli_evolve.py', 'ros/test_fuzz.py')
 _TESTS = Path(__file__).resolve().parent
 
 
