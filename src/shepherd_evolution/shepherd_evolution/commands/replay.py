@@ -4,7 +4,11 @@ Each message goes out on its recorded topic, with the recorded type and (first o
 QoS, at its recorded log time scaled by 1/--rate; `/clock` is replayed like any other
 topic, so nodes and RViz with use_sim_time follow the recording. Messages are republished
 as recorded (CDR), without deserializing them. `/rosout` and `/parameter_events` are left
-out unless named in --topics.
+out unless named in --topics. A replay that falls behind (reading the next chunk of the bag,
+a busy machine) goes on from there with the recorded gaps instead of sending what is late
+in one burst, which a subscriber of small depth (`ros2 topic echo`: 5) would lose. Before
+it exits, every matched reliable subscriber has acknowledged every message (at most
+ACK_WAIT s) and a best-effort one has had LINGER s to take the last ones.
 """
 from __future__ import annotations
 
@@ -14,8 +18,11 @@ import time
 from shepherd_sim.errors import ShepherdError
 
 SKIPPED = ('/rosout', '/parameter_events')
-ACK_WAIT = 5.0   # s at most for reliable subscribers to acknowledge the last messages
+ACK_WAIT = 10.0  # s at most for reliable subscribers to acknowledge the last messages
+#                  (a lost sample is repaired at the writer's next heartbeat: Fast DDS, 3 s)
+LINGER = 1.0     # s the publishers stay after the last message for best-effort subscribers
 DELAY = 1.0      # s between creating the publishers (or the live view) and the first message
+SLIP = 0.01      # s behind schedule after which the schedule moves instead of catching up
 
 
 def add_arguments(parser):
@@ -122,19 +129,47 @@ def run(args) -> int:
             sent += _play(args.file, pubs, args.rate, iter_messages)
             if not args.loop:
                 break
-        deadline = time.monotonic() + ACK_WAIT   # reliable subscribers get the last messages
-        for pub in pubs.values():
-            pub.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
+        unacked = _deliver(node, pubs, Duration)
         print(f'shepherd replay: published {sent} messages', file=sys.stderr)
+        if unacked:
+            print(f'shepherd replay: not every subscriber of {", ".join(unacked)} acknowledged '
+                  f'the last messages within {ACK_WAIT:g} s', file=sys.stderr)
     finally:
         rclpy.shutdown(context=context)
     return 0
 
 
-def _play(path, pubs, rate, iter_messages, clock=time.monotonic, sleep=time.sleep) -> int:
+def _deliver(node, pubs, duration, ack_wait=ACK_WAIT, linger=LINGER) -> list[str]:
+    """Wait for the subscribers to have the last messages; return the topics not acknowledged.
+
+    Reliable subscribers acknowledge (at most `ack_wait` s for all); when a best-effort one
+    is matched, the publishers stay `linger` s more, since nothing says when it has them.
+    """
+    from rclpy.qos import ReliabilityPolicy
+    deadline = time.monotonic() + ack_wait
+    unacked = [name for name, pub in pubs.items() if not pub.wait_for_all_acked(
+        duration(seconds=max(0.0, deadline - time.monotonic())))]
+    best_effort = any(info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+                      for name in pubs for info in _subscriptions(node, name))
+    if best_effort:
+        time.sleep(linger)
+    return unacked
+
+
+def _subscriptions(node, topic: str) -> list:
+    try:
+        return node.get_subscriptions_info_by_topic(topic)
+    except Exception:  # a graph query racing with shutdown: nothing to wait for
+        return []
+
+
+def _play(path, pubs, rate, iter_messages, clock=time.monotonic, sleep=time.sleep,
+          slip=SLIP) -> int:
     """One pass over the bag in log-time order, paced by the recorded log times.
 
-    Message k goes out `(log_time_k - log_time_0) / rate` s after the first, on `clock`.
+    Message k goes out `(log_time_k - log_time_0) / rate` s after the first, on `clock`,
+    plus the time the replay fell behind: a message more than `slip` s late moves the
+    schedule of every later one by its lateness (the recorded gaps are kept, no burst).
     """
     t0_wall = None
     t0_bag = None
@@ -146,6 +181,8 @@ def _play(path, pubs, rate, iter_messages, clock=time.monotonic, sleep=time.slee
         delay = due - clock()
         if delay > 0:
             sleep(delay)
+        elif delay < -slip:
+            t0_wall -= delay
         pubs[m.topic].publish(bytes(m.data))
         sent += 1
     return sent
