@@ -1,14 +1,14 @@
 """A minimal Foxglove WebSocket protocol client for the live-view tests.
 
-The Foxglove SDK names the protocol `foxglove.sdk.v1` in the WebSocket handshake (the
-messages are those of `foxglove.websocket.v1`, which its server no longer accepts as a
-name: it answers 400).
+The Foxglove SDK names the protocol `foxglove.sdk.v1` in the WebSocket handshake; Foxglove
+Studio 1.x and Lichtblick offer its old name, `foxglove.websocket.v1` (`subprotocol=`).
 
 It connects with the `websockets` package, collects the channel advertisements, subscribes
 to the topics asked for once all of them are advertised (in the order given; again when the
 server answers that it does not know a channel yet), and keeps every message data frame
 until the server closes the connection, and the close code and reason. `eager=True`
 subscribes to each topic as soon as it is advertised instead, as the Foxglove app does.
+`Capture.order` is the topic of every message in the order received.
 """
 from __future__ import annotations
 
@@ -18,8 +18,10 @@ from dataclasses import dataclass, field
 import json
 import re
 import struct
+import time
 
 SUBPROTOCOL = 'foxglove.sdk.v1'
+LEGACY_SUBPROTOCOL = 'foxglove.websocket.v1'
 MESSAGE_DATA = 0x01        # binary opcode: subscription id u32, log time u64, payload
 
 
@@ -28,19 +30,22 @@ class Capture:
     server_info: dict = field(default_factory=dict)
     channels: dict = field(default_factory=dict)            # topic -> advertised channel
     messages: dict = field(default_factory=dict)            # topic -> [(log_time, payload)]
+    order: list = field(default_factory=list)               # topic of each message received
+    subscribed_at: int | None = None                        # time.time_ns() of subscribing
     other: list = field(default_factory=list)               # status, unadvertise, ...
     close_code: int | None = None
     close_reason: str = ''
 
 
-async def _watch(url: str, topics: list[str], timeout: float, eager: bool) -> Capture:
+async def _watch(url: str, topics: list[str], timeout: float, eager: bool,
+                 subprotocol: str) -> Capture:
     import websockets
     cap = Capture()
     subs: dict[int, str] = {}
     by_channel: dict[int, int] = {}                          # channel id -> subscription id
-    async with websockets.connect(url, subprotocols=[SUBPROTOCOL], max_size=None,
+    async with websockets.connect(url, subprotocols=[subprotocol], max_size=None,
                                   open_timeout=timeout) as ws:
-        assert ws.subprotocol == SUBPROTOCOL
+        assert ws.subprotocol == subprotocol
         try:
             async with asyncio.timeout(timeout):
                 async for frame in ws:
@@ -69,6 +74,8 @@ async def _watch(url: str, topics: list[str], timeout: float, eager: bool) -> Ca
                             else:
                                 new = {}
                             if new:
+                                if cap.subscribed_at is None:
+                                    cap.subscribed_at = time.time_ns()
                                 subs.update(new)
                                 by_channel.update({cap.channels[t]['id']: k
                                                    for k, t in new.items()})
@@ -78,15 +85,17 @@ async def _watch(url: str, topics: list[str], timeout: float, eager: bool) -> Ca
                     elif frame[0] == MESSAGE_DATA:
                         sub, log_time = struct.unpack_from('<IQ', frame, 1)
                         cap.messages.setdefault(subs[sub], []).append((log_time, frame[13:]))
+                        cap.order.append(subs[sub])
         except websockets.ConnectionClosed:
             pass
     cap.close_code, cap.close_reason = ws.close_code, ws.close_reason or ''
     return cap
 
 
-def watch(url: str, topics: list[str], timeout: float = 120.0, eager: bool = False) -> Capture:
+def watch(url: str, topics: list[str], timeout: float = 120.0, eager: bool = False,
+          subprotocol: str = SUBPROTOCOL) -> Capture:
     """Subscribe to `topics` and collect their messages until the server goes away."""
-    return asyncio.run(_watch(url, topics, timeout, eager))
+    return asyncio.run(_watch(url, topics, timeout, eager, subprotocol))
 
 
 def protobuf_class(channel: dict):

@@ -7,9 +7,12 @@ for the same tick, the server must go away with the run and leave the port free.
 """
 import json
 import math
+import os
 import re
 import socket
 import subprocess
+import threading
+import time
 
 import numpy as np
 from PIL import Image
@@ -18,7 +21,8 @@ import pytest
 from shepherd_sim import paper
 from shepherd_sim.config import ScenarioConfig
 
-from .foxglove_client import protobuf_class, watch
+from .foxglove_client import LEGACY_SUBPROTOCOL, protobuf_class, SUBPROTOCOL, watch
+from .load import busy_cores
 
 SCENARIO = dict(n_shepherds=3, n_sheep=5, duration=10.0)
 SEED = 2
@@ -200,6 +204,85 @@ def test_a_client_there_from_the_start_misses_nothing(ros_env, ref):
         assert sorted(sight) == list(range(scn.ticks)), run
         results = [deserialize_message(d, TrialResult) for _, d in capture.messages[topics[3]]]
         assert [r.fitness for r in results] == [outcome.fitness], run
+        assert capture.order[-1] == topics[3], run    # after every message of its trial
+
+
+def _after_trial_start(proc, seconds, err: list):
+    """Return an Event set `seconds` s after `shepherd run` shows its trial progress bar.
+
+    Its stderr is read in a thread, into `err` (bytes chunks).
+    """
+    started = threading.Event()
+
+    def read():
+        while True:
+            chunk = os.read(proc.stderr.fileno(), 4096)
+            if not chunk:
+                return
+            err.append(chunk)
+            if b'trial:' in b''.join(err[-2:]) and not started.is_set():
+                threading.Timer(seconds, started.set).start()
+    threading.Thread(target=read, daemon=True).start()
+    return started
+
+
+@pytest.mark.parametrize('subprotocol', [SUBPROTOCOL, LEGACY_SUBPROTOCOL])
+def test_a_late_subscriber_gets_the_trial_from_tick_0(ros_env, ref, subprotocol):
+    """Subscribing 3 s into the trial, with every core busy: what it missed, then the rest.
+
+    Every tick of /world_state, /scene and one line_of_sight from tick 0, each in order,
+    then the trial_result after all of them. Some came before the subscription (kept by
+    the view), some after it (live). A client that offers only `foxglove.websocket.v1`, as
+    Foxglove Studio 1.x and Lichtblick do, is served the same.
+    """
+    from rclpy.serialization import deserialize_message
+    from shepherd_msgs.msg import LineOfSight, TrialResult
+    scn = ScenarioConfig(n_shepherds=3, n_sheep=5, duration=100.0)
+    seed = 3
+    _, outcome, expected = ref.trial(scn, seed)
+    ns = f'late_{ros_env.domain_id}_{subprotocol.split(".")[1]}'
+    topics = [f'/{ns}/world_state', f'/{ns}/shepherd_1/line_of_sight', '/scene',
+              f'/{ns}/trial_result']
+    with busy_cores():
+        proc = subprocess.Popen(
+            ['shepherd', 'run', '--shepherds', '3', '--sheep', '5', '--duration', '100',
+             '--seed', str(seed), '--namespace', ns, '--foxglove', '127.0.0.1:0'],
+            env=ros_env.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            for line in proc.stdout:
+                m = re.match(r'live view: (ws://[\d.]+:\d+) ', line)
+                if m:
+                    break
+            assert m, line
+            err = []
+            started = _after_trial_start(proc, 3.0, err)
+            assert started.wait(240), 'the trial did not start'
+            capture = watch(m.group(1), topics, timeout=300, subprotocol=subprotocol)
+            assert proc.wait(timeout=300) == 0, b''.join(err)[-2000:].decode(errors='replace')
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    assert (capture.close_code, capture.close_reason) == (1001, 'the trial is over')
+    states = [deserialize_message(d, _world_state_type()) for _, d in capture.messages[topics[0]]]
+    ticks = [s.tick for s in states]
+    # the sim may publish its reset's tick-0 state twice (the same state): one kept
+    assert [t for k, t in enumerate(ticks) if k == 0 or t != ticks[k - 1]] == \
+        list(range(scn.ticks + 1))
+    for msg in states:
+        ref.state_equal(msg, *expected[msg.tick])
+    sight = [deserialize_message(d, LineOfSight).tick for _, d in capture.messages[topics[1]]]
+    assert sight == list(range(scn.ticks))
+    assert sorted(set(_scenes(capture))) == list(range(scn.ticks + 1))
+    results = [deserialize_message(d, TrialResult) for _, d in capture.messages[topics[3]]]
+    assert [r.fitness for r in results] == [outcome.fitness]
+    assert capture.order[-1] == topics[3]          # after every message of its trial
+    log_times = [t for _, msgs in capture.messages.items() for t, _ in msgs]
+    assert min(log_times) < capture.subscribed_at < max(log_times)   # kept, then live
+
+
+def _world_state_type():
+    from shepherd_msgs.msg import WorldState
+    return WorldState
 
 
 def test_attach_waits_until_every_trial_topic_is_advertised(ros_env):
@@ -237,30 +320,84 @@ def test_attach_waits_until_every_trial_topic_is_advertised(ros_env):
         rclpy.try_shutdown(context=context)
 
 
-def test_close_delivers_everything_logged_before_it_then_1001():
+def test_close_delivers_everything_published_before_it_then_1001():
     """foxglove-sdk's stop() alone dropped the tail of its queue (946 of 1000 arrived)."""
-    import threading
+    from rclpy.serialization import deserialize_message, serialize_message
+    from std_msgs.msg import String
 
-    from shepherd_evolution.recording.live_view import COUNTS_TOPIC, LiveView
+    from shepherd_evolution.recording.live_view import LiveView
     n, pad = 2000, 'x' * 1000
     view = LiveView('127.0.0.1:0')
+    view.channel('/padded', 'std_msgs/msg/String')
 
     def produce():
         try:
             assert view.wait_for_viewer(60.0, settle=0.0)
             for i in range(n):
-                view.counts_channel.log(json.dumps({'tick': i, 'pad': pad}).encode())
+                view.publish('/padded', 'std_msgs/msg/String',
+                             serialize_message(String(data=f'{i} {pad}')))
         finally:
             view.close('done')
     producer = threading.Thread(target=produce)
     producer.start()
-    capture = watch(view.url, [COUNTS_TOPIC], eager=True)
+    capture = watch(view.url, ['/padded'], eager=True)
     producer.join()
-    ticks = [json.loads(data)['tick'] for _, data in capture.messages[COUNTS_TOPIC]]
-    assert ticks == list(range(n))
+    got = [int(deserialize_message(data, String).data.split()[0])
+           for _, data in capture.messages['/padded']]
+    assert got == list(range(n))
     assert (capture.close_code, capture.close_reason) == (1001, 'done')
-    assert '/_shepherd_live_view_fence' not in capture.channels        # hidden
     assert _port_is_free(view.port)
+
+
+def test_a_late_subscriber_gets_what_each_channel_kept_in_order_then_live():
+    """Without a graph: 200 states kept, then a subscriber, then 200 live; every one."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from shepherd_msgs.msg import TrialResult, WorldState
+
+    from shepherd_evolution.recording.live_view import COUNTS_TOPIC, LiveView, SCENE_TOPIC
+    view = LiveView('127.0.0.1:0')
+    states = [serialize_message(WorldState(tick=k, x=[0.1 * k], y=[0.0], theta=[0.0],
+                                           kind=[0], reading=[k % 4]))
+              for k in range(400)]
+    view.publish('/world_state', 'shepherd_msgs/msg/WorldState', states[0])
+    view.new_trial()                                    # the start-up state is forgotten
+    for data in states[:200]:
+        view.publish('/world_state', 'shepherd_msgs/msg/WorldState', data)
+    view.publish('/trial_result', 'shepherd_msgs/msg/TrialResult',
+                 serialize_message(TrialResult(ticks=399)))      # held: its trial goes on
+
+    def produce():
+        try:
+            assert view.wait_for_viewer(60.0, settle=0.0)
+            for data in states[200:]:
+                view.publish('/world_state', 'shepherd_msgs/msg/WorldState', data)
+        finally:
+            view.close('done')
+    producer = threading.Thread(target=produce)
+    producer.start()
+    topics = ['/world_state', SCENE_TOPIC, COUNTS_TOPIC, '/trial_result']
+    capture = watch(view.url, topics)
+    producer.join()
+    ticks = [deserialize_message(d, WorldState).tick for _, d in capture.messages[topics[0]]]
+    assert ticks == list(range(400))
+    assert sorted(_scenes(capture)) == list(range(400))
+    assert [json.loads(d)['tick'] for _, d in capture.messages[COUNTS_TOPIC]] == \
+        list(range(400))
+    assert capture.order[:3] == topics[:3]     # merged in the order published
+    assert capture.order[-1] == '/trial_result' and capture.order.count('/trial_result') == 1
+
+
+def test_history_keeps_the_newest_bytes_of_a_channel():
+    from shepherd_evolution.recording.live_relay import ENTRY_BYTES, History
+    h = History(limit=10 * (ENTRY_BYTES + 100))
+    for k in range(25):
+        h.add((k, k, bytes(100), None))
+    assert [e[0] for e in h.entries] == list(range(15, 25)) and h.dropped == 15
+    h.add((25, 25, bytes(100), len))                  # derived: counts only its bookkeeping
+    assert [e[0] for e in h.entries] == list(range(16, 26))
+    assert h.bytes == 9 * (ENTRY_BYTES + 100) + ENTRY_BYTES
+    h.clear()
+    assert not h.entries and h.bytes == 0
 
 
 @pytest.mark.parametrize('command', [['run', '--shepherds', '2', '--duration', '1'],

@@ -7,7 +7,7 @@ reliable and transient local when it sees the publisher (best effort when discov
 shown it yet). It loses what comes in a burst of more than 5 while it prints, and whatever
 the replay has not delivered when it exits.
 It must print all 302. (Before the replay kept the recorded gaps after falling behind, it
-sent the messages that were late from reading the next chunk of the bag in one burst: 279 to
+sent the messages that were late from reading the next chunk of the bag in one burst: 135 to
 295 of 302 arrived.)
 """
 import re

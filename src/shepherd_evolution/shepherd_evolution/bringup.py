@@ -558,8 +558,15 @@ class SimClient:
                 self.spin_until(future.done, timeout, 'the cancel of simulate_steps')
 
     def wait_state(self, tick: int, timeout: float = 10.0):
-        """Wait for the world_state of `tick` (since the last reset); return the last state."""
-        self.spin_until(lambda: tick in self._seen, timeout, f'the world_state of tick {tick}')
+        """Wait for the world_state of `tick` (since the last reset); return the last state.
+
+        Gives up after `timeout` s without a new world_state: while they come, this process
+        is catching up (on a busy machine, with a live view forwarding every topic).
+        """
+        while tick not in self._seen:
+            count = len(self._seen)
+            self.spin_until(lambda: tick in self._seen or len(self._seen) != count, timeout,
+                            f'the world_state of tick {tick}')
         return self.last_state
 
     def set_parameters(self, node: str, values: dict, timeout: float = 10.0,

@@ -150,8 +150,24 @@ def trial_lost(recorder):
     trial = deserialize(stop)
     if trial.ticks == 0:
         return None
-    namespace = stop.topic.rstrip('/').rsplit('/', 1)[0]
     stamps = recorder.stamp_lists()
+    expected, period = trial_expected(trial, result_namespace(stop.topic), stamps,
+                                      recorder.wants)
+    return lost_ticks(stamps, expected, period)
+
+
+def result_namespace(topic: str) -> str:
+    """The namespace of a trial_result topic ('' for the root)."""
+    return topic.rstrip('/').rsplit('/', 1)[0]
+
+
+def trial_expected(trial, namespace: str, stamps: dict, wants) -> tuple[dict, float]:
+    """(`expected_ticks`, control period) of a finished trial for a subscriber of its topics.
+
+    `trial`: its TrialResult (ticks > 0); `stamps`: topic -> stamps received, which tell
+    whether the graph has a clock and cameras; `wants(topic)`: whether the subscriber takes a
+    visualisation topic (expected at `recorded_viz_ticks`).
+    """
     camera = f'{namespace}/shepherd_0/camera/image_raw' in stamps
     expected = expected_ticks(
         namespace, trial.n_shepherds, trial.ticks,
@@ -159,10 +175,10 @@ def trial_lost(recorder):
     period = trial.sim_time / trial.ticks
     for name in VIZ_TOPICS:   # the last ones are published just before the TrialResult
         topic = _absolute(namespace, name)
-        if recorder.wants(topic):
+        if wants(topic):
             got = got_ticks(stamps.get(topic, ()), period * 1e9)
             expected[topic] = recorded_viz_ticks(got, trial.ticks)
-    return lost_ticks(stamps, expected, period)
+    return expected, period
 
 
 def bag_stamps(path, topics) -> dict:

@@ -1,7 +1,7 @@
 """The live view: a Foxglove WebSocket server fed by a running graph or a replayed bag.
 
-`LiveView(address)` serves the Foxglove WebSocket protocol (foxglove-sdk) on HOST:PORT and
-publishes
+`LiveView(address)` serves the Foxglove WebSocket protocol (foxglove-sdk, behind the relay of
+live_relay.py) on HOST:PORT and publishes
 
 * `/scene` (`foxglove.SceneUpdate`, see scene.py): robots, goal, goal region, sim time;
 * `/reading_counts` (JSON): tick, sim_time and how many shepherds read nothing, sheep,
@@ -14,22 +14,28 @@ publishes
 `publish(topic, msgtype, cdr)` is the single entry: `RosTap` feeds it from a live graph
 (raw subscriptions on an existing rclpy node, every visible topic, QoS matched to the
 publishers), `shepherd replay --foxglove` from a bag. The scene and the counts are made
-from the `shepherd_msgs/msg/WorldState` messages that pass through. `close(reason)`
-delivers what was logged, closes every client with 1001 and the reason (live_relay.py),
+from the `shepherd_msgs/msg/WorldState` messages that pass through, when they are sent.
+
+A late viewer misses nothing: every channel keeps the current trial's messages (the newest
+HISTORY_BYTES of them, IMAGE_HISTORY_BYTES for images; the scene and the counts are rebuilt
+from the kept world states), and a subscription gets them first, in the order published,
+then the live stream. A channel's trial starts over when its stamps go back (a reset), and
+at `new_trial()`. A `shepherd_msgs/msg/TrialResult` is held back until `release_results()`
+(the graph delivered the rest of its trial), the next trial's first world state, or
+`close()`: it comes after every message of its trial, so a client may stop reading there.
+`close(reason)` delivers what was published, closes every client with 1001 and the reason,
 stops the server and frees the port.
 """
 from __future__ import annotations
 
 import errno
 import functools
+import json
 import sys
-import threading
 import time
 
 from shepherd_sim import paper
 from shepherd_sim.errors import ShepherdError
-
-from .live_relay import FENCE_TOPIC
 
 DEFAULT_HOST = '127.0.0.1'
 DEFAULT_PORT = 8765
@@ -37,9 +43,13 @@ DEFAULT_ADDRESS = f'{DEFAULT_HOST}:{DEFAULT_PORT}'
 SCENE_TOPIC = '/scene'
 COUNTS_TOPIC = '/reading_counts'
 WORLD_STATE_TYPE = 'shepherd_msgs/msg/WorldState'
+RESULT_TYPE = 'shepherd_msgs/msg/TrialResult'
+IMAGE_TYPES = ('sensor_msgs/msg/Image', 'sensor_msgs/msg/CompressedImage')
+HISTORY_BYTES = 64 * 2 ** 20        # kept per channel (a paper trial's world_state: 13 MB)
+IMAGE_HISTORY_BYTES = 8 * 2 ** 20   # kept per image channel
 SKIPPED = ('/rosout', '/parameter_events')
 SETTLE = 1.0               # s without a new subscription or channel: the client is set up
-BACKLOG = 4096             # messages the SDK queues per client (it drops the oldest beyond)
+COMPLETE_WAIT = 30.0       # s at most for the rest of a trial after its trial_result
 
 
 def parse_address(text: str, option: str = '--foxglove') -> tuple[str, int]:
@@ -65,61 +75,56 @@ def counts_schema() -> dict:
     return {'type': 'object', 'title': 'shepherd.ReadingCounts', 'properties': props}
 
 
-class _Subscriptions:
-    """Server listener: which channels have a subscribed client, and since when."""
+def history_bytes(msgtype: str) -> int:
+    """Bytes of the current trial a channel of this type keeps."""
+    return IMAGE_HISTORY_BYTES if msgtype in IMAGE_TYPES else HISTORY_BYTES
 
-    def __init__(self):
-        self.lock = threading.Lock()
-        self.count: dict[str, int] = {}
-        self.changed = 0.0                   # time.monotonic() of the last change
 
-    def on_subscribe(self, client, channel):
-        self._add(channel.topic, 1)
+class _Derive:
+    """Build the scene and the counts of a CDR world state (in the relay's thread)."""
 
-    def on_unsubscribe(self, client, channel):
-        self._add(channel.topic, -1)
+    def __init__(self, robot_radius: float, frame_id: str):
+        from .scene import SceneBuilder
+        self.builder = SceneBuilder(robot_radius, frame_id)
+        self.last = (None, None)            # (cdr, state): both are made from one state
 
-    def _add(self, topic, n):
-        if topic == FENCE_TOPIC:
-            return
-        with self.lock:
-            self.count[topic] = max(0, self.count.get(topic, 0) + n)
-            self.changed = time.monotonic()
+    def state(self, data: bytes):
+        if self.last[0] is not data:
+            from rclpy.serialization import deserialize_message
+            from shepherd_msgs.msg import WorldState
+            self.last = (data, deserialize_message(data, WorldState))
+        return self.last[1]
 
-    def watched(self, topic: str) -> bool:
-        with self.lock:
-            return self.count.get(topic, 0) > 0
+    def scene(self, data: bytes) -> bytes:
+        return self.builder.update(self.state(data)).encode()
 
-    def watched_any(self) -> bool:
-        with self.lock:
-            return any(self.count.values())
+    def counts(self, data: bytes) -> bytes:
+        from .scene import reading_counts
+        return json.dumps(reading_counts(self.state(data), paper.READING_NAMES)).encode()
 
 
 class LiveView:
     """A Foxglove WebSocket server with the scene, the counts and raw ROS channels.
 
     The SDK server listens on a private loopback port behind a `Relay` on HOST:PORT (see
-    live_relay.py), so that `close()` delivers everything and closes with a status code.
+    live_relay.py), which keeps the trial for late subscribers and delivers everything
+    before `close()` closes the clients with a status code.
     """
 
     def __init__(self, address: str = DEFAULT_ADDRESS, *, robot_radius: float = paper.r,
                  frame_id: str = 'world', name: str = 'shepherd', option: str = '--foxglove'):
+        import threading
+
         import foxglove
         from foxglove.channels import SceneUpdateChannel
 
         from .live_relay import Relay
-        from .scene import SceneBuilder
         host, port = parse_address(address, option)
         self.context = foxglove.Context()
-        self.subscriptions = _Subscriptions()
-        self.fence = foxglove.Channel(FENCE_TOPIC, schema={'type': 'object'},
-                                      context=self.context)
         self.server = foxglove.start_server(name=name, host='127.0.0.1', port=0,
-                                            context=self.context,
-                                            server_listener=self.subscriptions,
-                                            message_backlog_size=BACKLOG)
+                                            context=self.context)
         try:
-            self.relay = Relay(host, port, self.server.port, self.fence.id())
+            self.relay = Relay(host, port, self.server.port)
         except OSError as exc:
             self.server.stop()
             reason = exc.strerror or str(exc)
@@ -131,11 +136,18 @@ class LiveView:
         self.scene_channel = SceneUpdateChannel(SCENE_TOPIC, context=self.context)
         self.counts_channel = foxglove.Channel(COUNTS_TOPIC, schema=counts_schema(),
                                                context=self.context)
-        self.builder = SceneBuilder(robot_radius, frame_id)
+        derive = _Derive(robot_radius, frame_id)
+        self.derived = ((self.scene_channel.id(), derive.scene),
+                        (self.counts_channel.id(), derive.counts))
+        for cid, _ in self.derived:
+            self.relay.configure(cid, HISTORY_BYTES)
         self.channels: dict[str, object] = {}
+        self.stamp_offsets: dict[str, int | None] = {}
+        self.stamps: dict[str, int] = {}       # topic -> last stamp (ns)
+        self.held: list[tuple] = []            # trial results not sent yet
         self.lock = threading.Lock()
         self.advertised = time.monotonic()   # when the last channel was added
-        self.states = 0           # world states turned into scenes
+        self.states = 0           # world states published
         self.closed = False
 
     @property
@@ -158,35 +170,73 @@ class LiveView:
         import foxglove
 
         from .interfaces import message_definition, normalize_type
+        from .stamps import stamp_offset
         with self.lock:
             ch = self.channels.get(topic)
             if ch is None:
                 msgtype = normalize_type(msgtype)
                 schema = foxglove.Schema(name=msgtype, encoding='ros2msg',
                                          data=message_definition(msgtype).encode())
-                ch = self.channels[topic] = foxglove.Channel(
-                    topic, schema=schema, message_encoding='cdr', context=self.context)
+                ch = foxglove.Channel(topic, schema=schema, message_encoding='cdr',
+                                      context=self.context)
+                self.relay.configure(ch.id(), history_bytes(msgtype))
+                self.stamp_offsets[topic] = stamp_offset(msgtype)
+                self.channels[topic] = ch
                 self.advertised = time.monotonic()
             return ch
 
-    def publish(self, topic: str, msgtype: str, data: bytes, log_time: int | None = None):
-        """Forward one CDR message; a WorldState also updates the scene and the counts."""
+    def publish(self, topic: str, msgtype: str, data: bytes, log_time: int | None = None,
+                keep: bool = True):
+        """Send one CDR message; a WorldState also makes the scene and the counts.
+
+        `keep=False`: to the subscribers only, not kept for later ones (not the trial's).
+        """
         if self.closed:
             return
         ch = self.channel(topic, msgtype)
-        ch.log(bytes(data), log_time=log_time)
-        if ch.schema_name() == WORLD_STATE_TYPE and (
-                self.scene_channel.has_sinks() or self.counts_channel.has_sinks()):
-            from rclpy.serialization import deserialize_message
-            from shepherd_msgs.msg import WorldState
-            self.show(deserialize_message(bytes(data), WorldState), log_time)
+        data = bytes(data)
+        log_time = time.time_ns() if log_time is None else int(log_time)
+        kind = ch.schema_name()
+        with self.lock:
+            if kind == RESULT_TYPE and keep:
+                self.held.append((ch.id(), log_time, data, self._went_back(topic, data)))
+                return
+            new_trial = self._went_back(topic, data) if keep else False
+            if kind == WORLD_STATE_TYPE:
+                if new_trial:
+                    self._release()          # the results of the trial before, after it
+                self.relay.publish(ch.id(), log_time, data, self.derived, new_trial, keep)
+                self.states += 1
+            else:
+                self.relay.publish(ch.id(), log_time, data, (), new_trial, keep)
 
-    def show(self, state, log_time: int | None = None) -> None:
-        """Publish the scene and the reading counts of one world state."""
-        from .scene import reading_counts
-        self.scene_channel.log(self.builder.update(state), log_time=log_time)
-        self.counts_channel.log(reading_counts(state, paper.READING_NAMES), log_time=log_time)
-        self.states += 1
+    def _went_back(self, topic: str, data: bytes) -> bool:
+        """Whether the message's stamp is before the topic's last one (a new trial)."""
+        from .stamps import read_stamp
+        offset = self.stamp_offsets.get(topic)
+        stamp = read_stamp(data, offset) if offset is not None else None
+        if stamp is None:
+            return False
+        last = self.stamps.get(topic)
+        self.stamps[topic] = stamp
+        return last is not None and stamp < last
+
+    def release_results(self) -> None:
+        """Send the trial results held back: the rest of their trial was published."""
+        with self.lock:
+            self._release()
+
+    def _release(self) -> None:
+        for cid, log_time, data, new_trial in self.held:
+            self.relay.publish(cid, log_time, data, (), new_trial, True)
+        self.held = []
+
+    def new_trial(self) -> None:
+        """Forget what the channels kept: a late subscriber gets the trial from here on."""
+        with self.lock:
+            self._release()
+            self.stamps.clear()
+            self.relay.new_trial()
 
     def wait_for_viewer(self, seconds: float, spin=time.sleep, settle: float = SETTLE) -> bool:
         """Wait until a client has subscribed to what it asked for; spin(dt) meanwhile.
@@ -199,8 +249,8 @@ class LiveView:
         deadline = time.monotonic() + seconds
         while True:
             now = time.monotonic()
-            if self.subscriptions.watched_any():
-                if now - max(self.subscriptions.changed, self.advertised) >= settle or \
+            if self.relay.watched_any():
+                if now - max(self.relay.changed, self.advertised) >= settle or \
                         now >= deadline + 10 * settle:
                     return True
             elif now >= deadline:
@@ -208,20 +258,22 @@ class LiveView:
             spin(0.05)
 
     def new_session(self) -> None:
-        """Tell the clients that time starts over (a replay loop)."""
+        """Tell the clients that time starts over (a replay loop); a new trial."""
+        self.new_trial()
         self.server.clear_session()
 
     def close(self, reason: str = 'the live view is closing') -> None:
-        """Deliver what was logged, close every client (1001, `reason`), free the port.
+        """Deliver what was published, close every client (1001, `reason`), free the port.
 
-        Idempotent. A client that is too slow to take its messages within the relay's
-        FENCE_TIMEOUT is closed anyway, with a warning on stderr.
+        Idempotent. A client that takes nothing for the relay's DELIVERY_TIMEOUT is closed
+        anyway, with a warning on stderr.
         """
         if self.closed:
             return
+        self.release_results()
         self.closed = True
         try:
-            late = self.relay.close(lambda: self.fence.log(b'{}'), reason)
+            late = self.relay.close(reason)
         finally:
             for ch in [self.scene_channel, self.counts_channel, *self.channels.values()]:
                 ch.close()
@@ -233,26 +285,59 @@ class LiveView:
 
 
 class RosTap:
-    """Forward every visible topic of a live graph to a LiveView, through `node`.
+    """Forward every visible topic of a live graph to a LiveView, from a node of its own.
 
+    The node lives in the context of `node` (the caller's) and is spun by a thread of its own,
+    so that the caller's node answers its own callbacks however much the tap has to forward.
     Topics are found by discovery every `period` s and subscribed raw (CDR), with a QoS that
     matches their publishers (recording/qos.py), as the recorder does; hidden topics,
-    `/rosout` and `/parameter_events` are left out.
+    `/rosout` and `/parameter_events` are left out. Messages published before `since_ns`
+    (time.time_ns(); None: none) go to the view's subscribers but are not kept.
     """
 
     def __init__(self, node, view: LiveView, period: float = 0.25, depth: int = 1000):
-        self.node, self.view, self.depth = node, view, depth
+        import threading
+
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.context = node.context
+        self.node = rclpy.create_node('shepherd_live_view', context=self.context,
+                                      enable_rosout=False, start_parameter_services=False)
+        self.view, self.depth = view, depth
+        self.lock = threading.Lock()
         self.subs: dict[str, object] = {}
         self.forwarded = 0
         self.received: dict[str, int] = {}       # topic -> messages forwarded
+        self.offsets: dict[str, int | None] = {}
+        self.stamps: dict[str, list[int]] = {}   # topic -> stamps of its current trial
+        self.last: dict[str, bytes] = {}         # topic -> its last message
+        self.since_ns: int | None = None
         self.discover()
-        self.timer = node.create_timer(period, self.discover)
+        self.timer = self.node.create_timer(period, self.discover)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.stopping = False
+        self.thread = threading.Thread(target=self._spin, name='live-view-tap', daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        try:
+            while not self.stopping and self.context.ok():
+                self.executor.spin_once(timeout_sec=0.1)
+        except Exception:
+            if self.context.ok() and not self.stopping:
+                raise                      # not the end of the context: a real error
 
     def discover(self) -> None:
+        with self.lock:
+            self._discover()
+
+    def _discover(self) -> None:
         from .bag_format import BagError
         from .interfaces import message_class
         from .qos import matching_qos, offered_qos
         from .recorder import is_hidden
+        from .stamps import stamp_offset
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.subs or not types or is_hidden(topic) or topic in SKIPPED:
                 continue
@@ -264,13 +349,48 @@ class RosTap:
                 self.subs[topic] = None
                 continue
             qos = matching_qos(offered_qos(self.node, topic), self.depth)
+            self.offsets[topic] = stamp_offset(types[0])
             callback = functools.partial(self._forward, topic, types[0])
             self.subs[topic] = self.node.create_subscription(cls, topic, callback, qos, raw=True)
 
-    def _forward(self, topic, msgtype, data):
+    def _forward(self, topic, msgtype, data, info):
+        from .stamps import read_stamp
+        published = (info.get('source_timestamp') if info else None) or time.time_ns()
+        if self.since_ns is not None and published < self.since_ns:
+            self.view.publish(topic, msgtype, data, keep=False)
+            return
         self.forwarded += 1
         self.received[topic] = self.received.get(topic, 0) + 1
+        self.last[topic] = data
+        offset = self.offsets.get(topic)
+        stamp = read_stamp(data, offset) if offset is not None else None
+        if stamp is not None:
+            seen = self.stamps.setdefault(topic, [])
+            if seen and stamp < seen[-1]:
+                seen.clear()              # the stamps went back: a new trial
+            seen.append(stamp)
         self.view.publish(topic, msgtype, data)
+
+    def wait_complete(self, result_topic: str, spin, limit: float = COMPLETE_WAIT) -> list:
+        """Spin until every topic forwarded has each tick of the trial ended by the last
+        message of `result_topic` (at most `limit` s); return what is missing (`lost_ticks`).
+        """
+        from rclpy.serialization import deserialize_message
+        from shepherd_msgs.msg import TrialResult
+
+        from .completeness import lost_ticks, result_namespace, trial_expected
+        trial = deserialize_message(bytes(self.last[result_topic]), TrialResult)
+        if trial.ticks == 0:
+            return []
+        end = time.monotonic() + limit
+        while True:
+            expected, period = trial_expected(trial, result_namespace(result_topic),
+                                              self.stamps, self.subs.__contains__)
+            expected = {t: ticks for t, ticks in expected.items() if self.subs.get(t)}
+            lost = lost_ticks(self.stamps, expected, period)
+            if not lost or time.monotonic() >= end:
+                return lost
+            spin(0.05)
 
     def wait_discovered(self, topics, spin, limit: float = 10.0) -> list[str]:
         """Spin and discover until every one of `topics` is forwarded; return the missing."""
@@ -320,17 +440,15 @@ class RosTap:
                 return
 
     def close(self) -> None:
-        for item in [self.timer, *self.subs.values()]:
-            if item is None:
-                continue
-            try:
-                if item is self.timer:
-                    self.node.destroy_timer(item)
-                else:
-                    self.node.destroy_subscription(item)
-            except Exception:  # already destroyed with the node
-                pass
-        self.subs = {}
+        """Stop the thread and destroy the node (idempotent)."""
+        self.stopping = True
+        if self.thread.is_alive():
+            self.thread.join(5.0)
+        try:
+            self.executor.shutdown(timeout_sec=1.0)
+            self.node.destroy_node()
+        except Exception:  # already gone with the context
+            pass
 
 
 # --- `shepherd run --foxglove` -----------------------------------------------------------
@@ -377,8 +495,9 @@ class _LiveRun:
     """The live view of `shepherd run`: started before the graph, fed by the SimClient.
 
     `attach` forwards every topic of the graph, advertised before the trial starts, and
-    with --foxglove-wait holds the trial until the client has subscribed; `finish` forwards
-    the rest of the trial, its `trial_result` included, before the view closes.
+    with --foxglove-wait holds the trial until the client has subscribed; the view keeps the
+    trial from there for later subscribers. `finish` forwards the rest of the trial, then
+    its `trial_result`, before the view closes.
     """
 
     def __init__(self, view: LiveView | None, wait: float):
@@ -389,6 +508,8 @@ class _LiveRun:
         return self
 
     def __exit__(self, exc_type, *exc):
+        if self.tap is not None:
+            self.tap.close()
         if self.view is not None:
             self.view.close('the trial is over' if exc_type is None else
                             'the run stopped')
@@ -405,17 +526,31 @@ class _LiveRun:
                   file=sys.stderr, flush=True)
         self.tap.wait_matched(client.spin_for)
         _wait_for_viewer(self.view, self.wait, client.spin_for)
+        self.view.new_trial()
+        self.tap.since_ns = time.time_ns()   # the sim's start-up state is not the trial's
         self.before = dict(self.tap.received)
 
     def finish(self, client, result_topic: str | None = None) -> None:
-        """After the trial: forward `result_topic` and what the graph still has queued."""
+        """After the trial: forward the rest of it, then `result_topic`, then what is queued.
+
+        The trial result comes once every topic forwarded has each of the trial's ticks (at
+        most COMPLETE_WAIT s; what is missing then is named on stderr).
+        """
         if self.tap is None:
             return
-        if result_topic is not None and result_topic in self.tap.subs and \
-                not self.tap.wait_for(result_topic, self.before.get(result_topic, 0) + 1,
-                                      client.spin_for):
-            print(f'live view: {result_topic} did not arrive', file=sys.stderr, flush=True)
+        from .completeness import describe
+        if result_topic is not None and result_topic in self.tap.subs:
+            if not self.tap.wait_for(result_topic, self.before.get(result_topic, 0) + 1,
+                                     client.spin_for):
+                print(f'live view: {result_topic} did not arrive', file=sys.stderr, flush=True)
+            else:
+                lost = self.tap.wait_complete(result_topic, client.spin_for)
+                if lost:
+                    print(f'live view: not every tick arrived: {describe(lost)}',
+                          file=sys.stderr, flush=True)
         self.tap.drain(client.spin_for)
+        self.view.release_results()
+        self.tap.close()
 
 
 def from_args(args, scenario) -> _LiveRun:
@@ -470,6 +605,7 @@ def serve_replay(args, plan: dict, play) -> int:
         sent = 0
         while True:
             sent += play(args.file, sinks, args.rate, iter_messages)
+            view.release_results()       # after every other message of the pass
             if not args.loop:
                 break
             view.new_session()
