@@ -157,7 +157,7 @@ def trial_lost(recorder):
 
 
 def result_namespace(topic: str) -> str:
-    """The namespace of a trial_result topic ('' for the root)."""
+    """Return the namespace of a trial_result topic ('' for the root)."""
     return topic.rstrip('/').rsplit('/', 1)[0]
 
 

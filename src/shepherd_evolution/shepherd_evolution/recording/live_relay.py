@@ -69,7 +69,7 @@ class History:
 
 
 def payload(entry) -> bytes:
-    """The message of a kept entry (a derived one is built now)."""
+    """Return the message of a kept entry (a derived one is built now)."""
     data, make = entry[2], entry[3]
     return data if make is None else make(data)
 

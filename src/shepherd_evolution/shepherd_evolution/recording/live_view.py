@@ -372,8 +372,10 @@ class RosTap:
         self.view.publish(topic, msgtype, data)
 
     def wait_complete(self, result_topic: str, spin, limit: float = COMPLETE_WAIT) -> list:
-        """Spin until every topic forwarded has each tick of the trial ended by the last
-        message of `result_topic` (at most `limit` s); return what is missing (`lost_ticks`).
+        """Wait until every topic forwarded has each tick of the trial just ended.
+
+        The trial is the one of the last message of `result_topic`; at most `limit` s, then
+        return what is missing (`lost_ticks`).
         """
         from rclpy.serialization import deserialize_message
         from shepherd_msgs.msg import TrialResult
