@@ -76,12 +76,15 @@ def client(url: str, topics: list[str], ready: threading.Event, stop: threading.
     asyncio.run(run())
 
 
-def timed(view, data: list[bytes]) -> float:
-    """CPU seconds of this process (every thread, the server's too) per world state."""
+def timed(view, data: list[bytes], done) -> float:
+    """CPU seconds of this process (every thread, the server's too) per world state.
+
+    `done()` returns once the view (and the client, if any) handled everything.
+    """
     t0 = time.process_time()
     for raw in data:
         view.publish('/world_state', 'shepherd_msgs/msg/WorldState', raw)
-    time.sleep(0.2)                                  # let the server send what is queued
+    done()
     return (time.process_time() - t0) / len(data)
 
 
@@ -98,16 +101,17 @@ def main(argv=None) -> int:
     for _ in range(args.rounds):
         with LiveView('127.0.0.1:0') as view:
             view.channel('/world_state', 'shepherd_msgs/msg/WorldState')
-            ready, stop = threading.Event(), threading.Event()
+            ready, stop, got = threading.Event(), threading.Event(), threading.Event()
             t = threading.Thread(target=client, args=(
-                view.url, [SCENE_TOPIC, COUNTS_TOPIC, '/world_state'], ready, stop))
+                view.url, [SCENE_TOPIC, COUNTS_TOPIC, '/world_state'], ready, stop,
+                3 * len(data), got))
             t.start()
             ready.wait(30)
-            watched.append(timed(view, data))
+            watched.append(timed(view, data, lambda: got.wait(300)))
             stop.set()
             t.join()
         with LiveView('127.0.0.1:0') as view:
-            alone.append(timed(view, data))
+            alone.append(timed(view, data, view.relay.kept))
     w, a = statistics.median(watched), statistics.median(alone)
     print(f'watched: {1e6 * w:8.1f} us CPU per world state ({1 / w:7.0f} states/s)')
     print(f'  alone: {1e6 * a:8.1f} us CPU per world state ({1 / a:7.0f} states/s)')
