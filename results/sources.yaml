@@ -19,6 +19,10 @@ inputs:
     command: scripts/shepherd evolve --runs 1 --generations 80 --trials 50 --sensor 4 --seed 2021 --set sheep_shepherd_range=.inf --set sheep_fear_overrides=false --out runs/paper4
     date: 2026-12-13
     note: the m3 model (docs/FIDELITY.md)
+  engines:
+    command: scripts/shepherd figure engines
+    date: 2026-12-19
+    note: the cross-engine study (fast, pymunk, Enki); cells cached in results/figures/engines/data (docs/FIDELITY.md, "The paper's simulator")
   fig3:
     command: scripts/shepherd figure 3 --out results/figures/fig3
     date: 2026-12-19
@@ -52,3 +56,9 @@ inputs:
     command: scripts/shepherd figure 5 --out results/figures/m3 --set sheep_shepherd_range=.inf --set sheep_fear_overrides=false
     date: 2026-12-13
     note: run when m3 was the default model (the --set options give that model today); engine version 1
+  scaling_mechanism:
+    command: scripts/shepherd figure scaling_mechanism --out results/figures/scaling_mechanism --cache runs/trace_cache
+    date: 2026-12-19
+  noise_deadline:
+    command: scripts/shepherd figure noise_deadline --out results/figures/noise_deadline --cache runs/trace_cache
+    date: 2026-12-19
