@@ -119,17 +119,24 @@ def test_a_missing_figure_is_named_not_a_crash(tmp_path):
     assert 'not in results/: fig7b' in row and 'not measured' in row
 
 
+def test_the_shipped_engine_study_is_in_this_projects_claims(tmp_path):
+    out = tmp_path / 'out'
+    assert cli.main(['report', '--from-results', str(RESULTS), '--out', str(out)]) == 0
+    mine = (out / 'report.html').read_text().split('<h2>This project&#x27;s claims</h2>')[1]
+    assert '<img src="engines/engines.png"' in mine
+
+
 def test_a_new_study_folder_joins_this_projects_claims(tmp_path):
     results = copy_results(tmp_path)
-    study = results / 'figures' / 'engines'
+    study = results / 'figures' / 'new_study'
     study.mkdir()
-    (study / 'engines.csv').write_text('engine,trials,success_mean\nfast,10,1\n')
-    shutil.copyfile(results / 'figures' / 'fig6' / 'fig_6.png', study / 'engines.png')
+    (study / 'new_study.csv').write_text('engine,trials,success_mean\nfast,10,1\n')
+    shutil.copyfile(results / 'figures' / 'fig6' / 'fig_6.png', study / 'new_study.png')
     out = tmp_path / 'out'
     assert cli.main(['report', '--from-results', str(results), '--out', str(out)]) == 0
     page = (out / 'report.html').read_text()
     mine = page.split('<h2>This project&#x27;s claims</h2>')[1]
-    assert '<img src="engines/engines.png"' in mine and 'engines/engines.csv' in \
+    assert '<img src="new_study/new_study.png"' in mine and 'new_study/new_study.csv' in \
         (out / 'index.md').read_text()
     assert 'not recorded in sources.yaml' in mine
 

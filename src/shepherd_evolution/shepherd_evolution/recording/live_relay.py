@@ -3,7 +3,7 @@
 foxglove-sdk's server (0.30.3) sends a client only what is logged after it subscribed, and
 it stops by dropping what is still queued for a client, with a Close frame without a status
 code. So the SDK server listens on a private loopback port for what it does well (the
-handshake, `serverInfo`, the channel advertisements with their schemas, new sessions), and
+handshake, `serverInfo`, the channel advertisements with their schemas, new connections), and
 `Relay` serves HOST:PORT: each client gets its own connection to the SDK server, whose text
 frames pass unchanged, while the relay itself answers `subscribe` and `unsubscribe` and sends
 the message data.
