@@ -124,7 +124,7 @@ def test_step_world_steps_a_paused_autostart_run(make_graph):
     g = make_graph(shepherds=2, sheep=3, duration=3.0, tag='autostep', wait=False,
                    sim_params={'autostart': True})
     c = g.client
-    assert c.pause(True).success                       # early: at the first ticks at most
+    assert c.pause(True, timeout=60.0).success         # early: at the first ticks at most
     c.wait_ready(2, timeout=90.0)
     c.spin_for(1.0)                                    # a tick under way when paused ends
     start = c.step(0).tick
