@@ -44,10 +44,10 @@ def test_a_module_without_options_gets_frozen_ones_from_its_parser():
 def test_the_engine_is_checked_against_the_engines_of_the_simulator(monkeypatch):
     from shepherd_sim import engines
     assert options.check_engine('fast') == 'fast'
-    with pytest.raises(ConfigError, match="--engine='enki' is not allowed; choose one of: fast"):
-        options.check_engine('enki')
-    monkeypatch.setattr(engines, 'ENGINES', engines.ENGINES + ('enki',))
-    assert options.check_engine('enki') == 'enki'        # a new engine needs no change here
+    with pytest.raises(ConfigError, match="--engine='bullet' is not allowed; choose one of: fast"):
+        options.check_engine('bullet')
+    monkeypatch.setattr(engines, 'ENGINES', engines.ENGINES + ('bullet',))
+    assert options.check_engine('bullet') == 'bullet'    # a new engine needs no change here
     parser = argparse.ArgumentParser()
     options.add_engine_argument(parser)
-    assert parser.parse_args(['--engine', 'enki']).engine == 'enki'
+    assert parser.parse_args(['--engine', 'bullet']).engine == 'bullet'

@@ -68,6 +68,8 @@
       sheep_fear_overrides: true  # a shepherd within sheep_shepherd_range makes a sheep ignore other sheep
       sheep_occlusion: false  # sheep perceive only agents not hidden behind others
       sheep_min_speed: -.inf  # lower clip of the sheep forward speed (0 = never reverse) [m/s]
+      enki_sensing: camera  # engine enki: Enki's camera or our line-of-sight code on its poses (camera / geometry)
+      enki_wheel_noise: enki  # engine enki: Enki's own wheel noise every physics step, or ours (enki / model)
     camera:
       width: 15  # pixels per image row [px]
       fov: 0.0  # horizontal field of view; 0 = width * 2 * world.sensor_half_angle (one pixel per sensor cone) [rad]
