@@ -260,7 +260,9 @@ def matching_sim(camera, scenario) -> ClassifierConfig:
 def sim_sensing_parameters(camera, scenario) -> dict:
     """Return line_of_sight_node parameters for the sim's cameras: `matching_sim`, tick period.
 
-    What `shepherd run --sensing camera` and the launch files give every line_of_sight_node.
+    What `shepherd run --sensing camera` and the launch files give every line_of_sight_node;
+    ranges as lists, so that a params file written from them is plain YAML.
     """
-    return dict(matching_sim(camera, scenario).to_dict(),
-                control_period=scenario.world.control_period)
+    values = {k: list(v) if isinstance(v, tuple) else v
+              for k, v in matching_sim(camera, scenario).to_dict().items()}
+    return dict(values, control_period=scenario.world.control_period)

@@ -111,9 +111,13 @@ def sim_config(params_file: str, namespace: str, overrides: dict):
 
 
 def sensing_parameters(settings, scenario) -> dict:
-    """Return line_of_sight_node parameters fitted to the sim's cameras, as `shepherd run` does."""
+    """Return line_of_sight_node parameters fitted to the sim's cameras, as `shepherd run` does.
+
+    Ranges as lists: launch writes them to a params file, which must be plain YAML.
+    """
     from shepherd_controller.line_of_sight_node import sim_params
-    return sim_params(settings.camera, scenario)
+    return {k: list(v) if isinstance(v, tuple) else v
+            for k, v in sim_params(settings.camera, scenario).items()}
 
 
 def controller_nodes(processes: str, shepherds: int, namespace: str, controller_params: dict,

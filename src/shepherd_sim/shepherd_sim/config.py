@@ -250,11 +250,25 @@ def read_text(path: str | Path, what: str) -> str:
         raise ConfigError(f'cannot read {what} {show(str(path))}: {reason}') from None
 
 
+def _params_loader():
+    """Return a safe YAML loader that also reads `!!python/tuple` as a list.
+
+    ROS 2 launch writes tuple-valued parameters with that tag into its params files.
+    """
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+    Loader.add_constructor('tag:yaml.org,2002:python/tuple',
+                           lambda loader, node: loader.construct_sequence(node))
+    return Loader
+
+
 def parse_yaml(text: str, source: str):
     """YAML document in `text`; invalid YAML is a one-line ConfigError naming source and line."""
     import yaml
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_params_loader())  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         where = f' line {mark.line + 1}' if mark else ''
