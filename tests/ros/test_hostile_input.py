@@ -13,6 +13,7 @@ import subprocess
 
 import pytest
 
+from shepherd_evolution import bringup
 from shepherd_sim.config import ScenarioConfig
 from shepherd_sim.spawn import max_robots
 from tests.ros import ros2cli
@@ -121,14 +122,19 @@ def test_a_reset_with_only_a_seed_keeps_the_noise(make_graph, ref, ros2, ros_env
 
 
 def test_step_world_steps_a_paused_autostart_run(make_graph):
-    g = make_graph(shepherds=2, sheep=3, duration=3.0, tag='autostep', wait=False,
-                   sim_params={'autostart': True})
+    # the autostart run waits for its controllers (discovery_timeout), so the pause comes
+    # first however slowly the graph is discovered; the controllers start after it
+    g = make_graph(shepherds=2, sheep=3, duration=3.0, tag='autostep', controllers=False,
+                   sim_params={'autostart': True, 'discovery_timeout': 600.0})
     c = g.client
-    assert c.pause(True, timeout=60.0).success         # early: at the first ticks at most
+    assert c.pause(True, timeout=60.0).success
+    for name, argv in bringup.controller_commands('container', 2, g.namespace,
+                                                  {'controller': 'table1'}):
+        g.graph.start(name, argv)
     c.wait_ready(2, timeout=90.0)
-    c.spin_for(1.0)                                    # a tick under way when paused ends
+    c.spin_for(1.0)                                    # paused: the run does not start
     start = c.step(0).tick
-    assert start + 4 < 30
+    assert start == 0
     reply = c.step(4)
     assert (reply.success, reply.tick) == (True, start + 4), reply.message
     c.spin_for(1.0)

@@ -12,6 +12,7 @@ import re
 import socket
 import subprocess
 import threading
+import time
 
 import numpy as np
 from PIL import Image
@@ -231,7 +232,9 @@ def test_a_late_subscriber_gets_the_trial_from_tick_0(ros_env, ref, subprotocol)
 
     Every tick of /world_state, /scene and one line_of_sight from tick 0, each in order,
     then the trial_result after all of them. Some came before the subscription (kept by
-    the view), some after it (live). A client that offers only `foxglove.websocket.v1`, as
+    the view); the rest came live, unless a busy machine finished the trial first (the
+    hand-over from kept to live is test_a_late_subscriber_gets_what_each_channel_kept_in_
+    order_then_live). A client that offers only `foxglove.websocket.v1`, as
     Foxglove Studio 1.x and Lichtblick do, is served the same.
     """
     from rclpy.serialization import deserialize_message
@@ -276,7 +279,7 @@ def test_a_late_subscriber_gets_the_trial_from_tick_0(ros_env, ref, subprotocol)
     assert [r.fitness for r in results] == [outcome.fitness]
     assert capture.order[-1] == topics[3]          # after every message of its trial
     log_times = [t for _, msgs in capture.messages.items() for t, _ in msgs]
-    assert min(log_times) < capture.subscribed_at < max(log_times)   # kept, then live
+    assert min(log_times) < capture.subscribed_at      # late: the first messages were kept
 
 
 def _world_state_type():
@@ -315,6 +318,50 @@ def test_attach_waits_until_every_trial_topic_is_advertised(ros_env):
         with live_view.from_args(args, ScenarioConfig()) as live:
             live.attach(client, [topic])
             assert len(spins) >= 20 and topic in live.view.channels
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def test_the_tap_subscribes_to_a_topic_seen_through_subscribers_once_it_has_a_publisher(
+        ros_env):
+    """A controller's line_of_sight subscription shows the topic before the sim publishes it.
+
+    Subscribed then, with nothing offered, the tap guessed best effort, and a run under load
+    lost 42 of 1000 readings; now it waits for the publisher and matches its reliable QoS.
+    """
+    import rclpy
+    from rclpy.qos import ReliabilityPolicy
+    from shepherd_msgs.msg import LineOfSight
+    from shepherd_sim import conversions as conv
+
+    from shepherd_evolution.recording.live_view import LiveView, RosTap
+
+    from .conftest import unique_namespace
+    topic = f'{unique_namespace("tapqos")}/shepherd_0/line_of_sight'
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context)
+    try:
+        node, graph = (rclpy.create_node(name, context=context) for name in ('client', 'graph'))
+        graph.create_subscription(LineOfSight, topic, lambda m: None, conv.LOCKSTEP_QOS)
+        with LiveView('127.0.0.1:0') as view:
+            tap = RosTap(node, view, period=3600.0)
+            try:
+                deadline = time.monotonic() + 30.0
+                while topic not in dict(graph.get_topic_names_and_types()) or \
+                        topic not in dict(tap.node.get_topic_names_and_types()):
+                    assert time.monotonic() < deadline, 'the topic never showed'
+                    time.sleep(0.05)
+                tap.discover()
+                assert topic not in tap.subs           # no publisher: nothing to match yet
+                graph.create_publisher(LineOfSight, topic, conv.LOCKSTEP_QOS)
+                deadline = time.monotonic() + 30.0
+                while topic not in tap.subs:
+                    assert time.monotonic() < deadline, 'the publisher never showed'
+                    time.sleep(0.05)
+                    tap.discover()
+                assert tap.subs[topic].qos_profile.reliability == ReliabilityPolicy.RELIABLE
+            finally:
+                tap.close()
     finally:
         rclpy.try_shutdown(context=context)
 

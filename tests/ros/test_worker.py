@@ -94,6 +94,10 @@ def test_worker_action_returns_the_engine_fitness(ros):
     assert list(r.result.fitness) == direct.fitness.tolist()
     assert list(r.result.success_rate) == direct.success.tolist()
     assert ref[0].shape == (1, 5)
+    # feedback and result travel on separate topics: the last feedback may come after it
+    deadline = time.monotonic() + 30.0
+    while len(feedback) < 3 and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.1)
     assert [f.done for f in feedback] == [2, 4, 5] and {f.total for f in feedback} == {5}
     bad = call(scenario_yaml='', controller=[0.5, 0.5, 0.5], seeds=[1])
     assert not bad.result.success and '3 values' in bad.result.message

@@ -289,10 +289,11 @@ class RosTap:
 
     The node lives in the context of `node` (the caller's) and is spun by a thread of its own,
     so that the caller's node answers its own callbacks however much the tap has to forward.
-    Topics are found by discovery every `period` s and subscribed raw (CDR), with a QoS that
-    matches their publishers (recording/qos.py), as the recorder does; hidden topics,
-    `/rosout` and `/parameter_events` are left out. Messages published before `since_ns`
-    (time.time_ns(); None: none) go to the view's subscribers but are not kept.
+    Topics are found by discovery every `period` s and subscribed raw (CDR), once a publisher
+    is known, with a QoS that matches the publishers (recording/qos.py), as the recorder
+    does; hidden topics, `/rosout` and `/parameter_events` are left out. Messages published
+    before `since_ns` (time.time_ns(); None: none) go to the view's subscribers but are not
+    kept.
     """
 
     def __init__(self, node, view: LiveView, period: float = 0.25, depth: int = 1000):
@@ -341,6 +342,11 @@ class RosTap:
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.subs or not types or is_hidden(topic) or topic in SKIPPED:
                 continue
+            offered = offered_qos(self.node, topic)
+            if not offered:
+                # seen through subscribers only: their QoS says nothing (a best-effort guess
+                # loses messages under load); wait for a publisher
+                continue
             try:
                 cls = message_class(types[0])
                 self.view.channel(topic, types[0])
@@ -348,7 +354,7 @@ class RosTap:
                 self.node.get_logger().warning(f'live view: not showing {topic}: {exc}')
                 self.subs[topic] = None
                 continue
-            qos = matching_qos(offered_qos(self.node, topic), self.depth)
+            qos = matching_qos(offered, self.depth)
             self.offsets[topic] = stamp_offset(types[0])
             callback = functools.partial(self._forward, topic, types[0])
             self.subs[topic] = self.node.create_subscription(cls, topic, callback, qos, raw=True)
