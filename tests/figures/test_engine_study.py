@@ -51,6 +51,14 @@ def test_a_small_study_writes_every_column_and_matches_in_process_trials(tmp_pat
     again = figure(tmp_path, '--engines', 'fast')
     assert again.returncode == 0, again.stderr
     assert (tmp_path / 'engines.csv').read_text() == first
+    # another question adds its rows; the model rows stay, read from the cache
+    more = figure(tmp_path, '--engines', 'fast', '--questions', 'scaling')
+    assert more.returncode == 0, more.stderr
+    with open(tmp_path / 'engines.csv') as f:
+        again_rows = list(csv.DictReader(f))
+    assert [r for r in again_rows if r['question'] == 'model'] == rows
+    assert {r['condition'] for r in again_rows if r['question'] == 'scaling'} == \
+        {'m=13', 'm=15', 'm=20'}
 
 
 def test_bad_study_options_are_one_line(tmp_path):

@@ -110,11 +110,6 @@ def study_cells() -> list[StudyCell]:
     return cells
 
 
-def select(cells, questions=None, engines=None) -> list[StudyCell]:
-    return [c for c in cells if (questions is None or c.question in questions)
-            and (engines is None or c.variant.engine in engines)]
-
-
 def row(cell: StudyCell, res) -> dict:
     """Return the CSV row of a finished cell (res: sweep.CellResult)."""
     times = np.asarray(res.deliver_s, float)
@@ -124,12 +119,12 @@ def row(cell: StudyCell, res) -> dict:
     if not math.isfinite(median):
         median = math.nan
     done = times[~np.isnan(times)]
+    summary = res.row()
     return {'question': cell.question, 'condition': cell.condition, 'variant': cell.variant.name,
             'engine': cell.variant.engine,
             'sensing': cell.variant.sensing, 'goal_solid': int(cell.variant.goal_solid),
             'model': cell.model, 'controller': cell.controller, 'm': cell.m, 'n': cell.n,
-            'duration_s': cell.duration, 'trials': res.trials, 'success_mean': res.mean,
-            'success_std': res.std, 'fitness_mean': float(np.mean(res.fitness)),
+            'duration_s': cell.duration, **{k: summary[k] for k in COLUMNS if k in summary},
             'deliver_median_s': median, 'delivered': len(done) / len(times)}
 
 

@@ -70,7 +70,8 @@ def add_arguments(parser):
                         help='threads (fast) or processes (pymunk, enki); default: all cores')
     parser.add_argument('--questions', default=None, metavar='Q,...',
                         help='questions to run: model, scaling, noise (the required ones, '
-                             'default) and more (optional cells)')
+                             'default) and more (optional cells); the table also shows every '
+                             'other cell in the cache')
     parser.add_argument('--engines', default=None, metavar='E,...',
                         help='engines to run (default: all); cells of the others are taken '
                              'from the cache when there')
@@ -107,21 +108,26 @@ def run(args) -> int:
 
 
 def run_study(opts: EnginesOptions) -> list[dict]:
-    """Run the selected cells (cached ones are read), then read every other cell in the cache."""
+    """Run the selected cells (cached ones are read), then read every other cell in the cache.
+
+    The selection is `questions` x `engines`; the table shows every cell of the study that is
+    in the cache too, so a run of one question or engine never drops the rows of the others.
+    """
     import dataclasses
 
     from shepherd_controller.presets import load_controller
     from shepherd_sim.seeding import trial_seeds
 
-    from ..engine_study import DELIVER_FRACTION, row, select, study_cells
+    from ..engine_study import DELIVER_FRACTION, row, study_cells
     from ..sweep import Cell, Sweep
-    cells = select(study_cells(), opts.questions)
+    cells = study_cells()
     if opts.trials is not None:
         cells = [dataclasses.replace(c, trials=min(c.trials, opts.trials)) for c in cells]
     if opts.duration is not None:
         cells = [dataclasses.replace(c, duration=opts.duration) for c in cells]
     seeds = trial_seeds(opts.seed, max(c.trials for c in cells))
     controllers = {name: load_controller(name) for name in {c.controller for c in cells}}
+    chosen = {c.key for c in cells if c.question in opts.questions}
 
     def sweep_cell(c):
         ctrl = controllers[c.controller]
@@ -136,9 +142,9 @@ def run_study(opts: EnginesOptions) -> list[dict]:
         sweep = Sweep('engines', opts.cache, seeds=seeds, engine_name=engine, jobs=opts.jobs,
                       progress=opts.progress)
         if engine in opts.engines:
-            results.update(sweep.run([sweep_cell(c) for c in mine]))
-        else:
-            for c in mine:
+            results.update(sweep.run([sweep_cell(c) for c in mine if c.key in chosen]))
+        for c in mine:
+            if c.key not in results:
                 res = sweep.load(sweep_cell(c))
                 if res is not None:
                     results[c.key] = res
