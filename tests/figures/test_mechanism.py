@@ -122,7 +122,7 @@ def test_trial_summary_window_and_drift():
 
 
 @pytest.mark.parametrize('argv, message', [
-    (['scaling_mechanism', '--engine', 'nosuch'], "--engine='nosuch' is not allowed"),
+    (['scaling_mechanism', '--engine', 'nosuch'], "--engine: invalid choice: 'nosuch'"),
     (['scaling_mechanism', '--deadlines', '15', '--frame-seconds', '10'],
      'a multiple of --frame-seconds'),
     (['scaling_mechanism', '--grid-m', '10,x'], 'comma-separated list'),

@@ -19,12 +19,22 @@ from shepherd_sim import paper
 from shepherd_sim.config import ScenarioConfig
 from shepherd_sim.controller_table import as_table
 from shepherd_sim.world import World
+from tests.ros import ros2cli
 
 _names = itertools.count()
 
 
 def unique_namespace(tag: str) -> str:
     return f'/t{os.getpid()}_{tag}_{next(_names)}'
+
+
+@pytest.fixture(scope='module')
+def ros2():
+    """The real `ros2` command line: a full install's or the ros2cli-kit's (ros2cli.py)."""
+    found, why = ros2cli.find()
+    if found is None:
+        pytest.skip(why)
+    return found
 
 
 @dataclass

@@ -21,14 +21,6 @@ from tests.ros import ros2cli
 NOISE = 0.3
 
 
-@pytest.fixture(scope='module')
-def ros2():
-    found, why = ros2cli.find()
-    if found is None:
-        pytest.skip(why)
-    return found
-
-
 def _refused(result, needle):
     """Assert a refused parameter set or service call whose reason is one line with needle."""
     reason = getattr(result, 'reason', None) or getattr(result, 'message', '')

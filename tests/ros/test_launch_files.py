@@ -20,14 +20,6 @@ ROOT = Path(__file__).resolve().parents[2]
 LAUNCH_FILES = sorted(ROOT.glob('src/*/launch/*.launch.py'))
 
 
-@pytest.fixture(scope='module')
-def ros2():
-    found, why = ros2cli.find()
-    if found is None:
-        pytest.skip(why)
-    return found
-
-
 @pytest.fixture
 def ros2_env(ros2, ros_env, tmp_path):
     """ros2 with this test's ROS isolation, and launch logs under tmp_path."""

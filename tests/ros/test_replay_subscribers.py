@@ -23,14 +23,6 @@ from tests.ros import ros2cli
 TICKS = 300
 
 
-@pytest.fixture(scope='module')
-def ros2():
-    found, why = ros2cli.find()
-    if found is None:
-        pytest.skip(why)
-    return found
-
-
 def _collect(stream, lines: list) -> threading.Thread:
     """Append every line of `stream` to `lines`, in a thread."""
     thread = threading.Thread(target=lambda: lines.extend(stream), daemon=True)

@@ -17,26 +17,13 @@ EXTENDED = 'extended'      # preset name of the evolved 6-state controller (Figs
 
 def add_common_arguments(parser, *, trials: int, quick_trials: int, controller: str | None,
                          scenario: bool = True):
-    """Add --quick, --out, --trials, --seed, --jobs, --engine, --no-progress (+ --controller).
+    """Add the run arguments (add_run_arguments), --controller, the scenario's and the cluster's.
 
-    Also the cluster options --cluster, --task-cpus and --chunk.
+    The cluster options are --cluster, --task-cpus and --chunk.
     """
-    from .options import add_engine_argument
-    parser.add_argument('--quick', action='store_true',
-                        help=f'small, fast version ({quick_trials} trials per point and coarser '
-                             'grids unless given)')
-    parser.add_argument('--out', metavar='DIR', default=None,
-                        help=f'output folder (default: {figures_dir()})')
-    parser.add_argument('--cache', metavar='DIR', default=None,
-                        help='folder of the cached simulation results (default: OUT/data)')
-    parser.add_argument('--trials', type=int, default=None,
-                        help=f'trials per point (default: {trials}; --quick: {quick_trials})')
-    parser.add_argument('--seed', type=int, default=1,
-                        help='base seed; every point uses the same trial seeds (default: 1)')
-    parser.add_argument('--jobs', type=int, default=None,
-                        help='threads (fast) or processes (pymunk, enki); default: all cores')
-    add_engine_argument(parser)
-    parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')
+    add_run_arguments(parser, trials=trials, quick_trials=quick_trials, out=figures_dir(),
+                      quick_help=f'small, fast version ({quick_trials} trials per point and '
+                                 'coarser grids unless given)')
     if controller is not None:
         parser.add_argument('--controller', default=None, metavar='NAME|FILE',
                             help=f'preset name or controller YAML file (default: {controller})')
@@ -47,14 +34,41 @@ def add_common_arguments(parser, *, trials: int, quick_trials: int, controller: 
     parser.set_defaults(_trials=(trials, quick_trials), _controller=controller)
 
 
-def trials(opts: FigureOptions) -> int:
-    full, quick = opts.default_trials
-    n = opts.trials if opts.trials is not None else (quick if opts.quick else full)
+def add_run_arguments(parser, *, trials: int, quick_trials: int, out: Path,
+                      quick_help: str | None = None) -> None:
+    """Add --quick, --out, --cache, --trials, --seed, --jobs, --engine and --no-progress."""
+    from .options import add_engine_argument
+    parser.add_argument('--quick', action='store_true',
+                        help=quick_help or f'{quick_trials} trials per point unless --trials '
+                                           'is given')
+    parser.add_argument('--out', metavar='DIR', default=None,
+                        help=f'output folder (default: {out})')
+    parser.add_argument('--cache', metavar='DIR', default=None,
+                        help='folder of the cached simulation results (default: OUT/data)')
+    parser.add_argument('--trials', type=int, default=None,
+                        help=f'trials per point (default: {trials}; --quick: {quick_trials})')
+    parser.add_argument('--seed', type=int, default=1,
+                        help='base seed; every point uses the same trial seeds (default: 1)')
+    parser.add_argument('--jobs', type=int, default=None,
+                        help='threads (fast) or processes (pymunk, enki); default: all cores')
+    add_engine_argument(parser)
+    parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')
+
+
+def count_trials(default: tuple[int, int], trials: int | None, quick: bool,
+                 jobs: int | None) -> int:
+    """Trials per point: --trials, else the (full, quick) default; --jobs checked too."""
+    full, quick_trials = default
+    n = trials if trials is not None else (quick_trials if quick else full)
     if n < 1:
         raise ConfigError(f'--trials={n} must be >= 1')
-    if opts.jobs is not None and opts.jobs < 1:
-        raise ConfigError(f'--jobs={opts.jobs} must be >= 1')
+    if jobs is not None and jobs < 1:
+        raise ConfigError(f'--jobs={jobs} must be >= 1')
     return n
+
+
+def trials(opts: FigureOptions) -> int:
+    return count_trials(opts.default_trials, opts.trials, opts.quick, opts.jobs)
 
 
 def controller(opts: FigureOptions, spec: str | None = None):

@@ -16,26 +16,12 @@ from .paths import figures_dir
 
 def add_trace_arguments(parser, *, trials: int, quick_trials: int, deadlines: str,
                         frame_seconds: float, out: str):
-    """Add --quick, --out, --cache, --trials, --seed, --jobs, --engine, --no-progress, ...
+    """Add the run arguments (common.add_run_arguments), --controller and --deadlines, ...
 
-    ... --controller, --deadlines and --frame-seconds.
+    ... and --frame-seconds.
     """
-    parser.add_argument('--quick', action='store_true',
-                        help=f'{quick_trials} trials per point unless --trials is given')
-    parser.add_argument('--out', metavar='DIR', default=None,
-                        help=f'output folder (default: {figures_dir() / out})')
-    parser.add_argument('--cache', metavar='DIR', default=None,
-                        help='folder of the cached simulation results (default: OUT/data)')
-    parser.add_argument('--trials', type=int, default=None,
-                        help=f'trials per point (default: {trials}; --quick: {quick_trials})')
-    parser.add_argument('--seed', type=int, default=1,
-                        help='base seed; every point uses the same trial seeds (default: 1)')
-    parser.add_argument('--jobs', type=int, default=None,
-                        help='threads (fast) or processes (pymunk); default: all cores')
-    parser.add_argument('--engine', default='fast',
-                        help='simulation engine, one of shepherd_sim.engines.ENGINES '
-                             '(default: fast)')
-    parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')
+    from .common import add_run_arguments
+    add_run_arguments(parser, trials=trials, quick_trials=quick_trials, out=figures_dir() / out)
     parser.add_argument('--controller', default='table1', metavar='NAME|FILE',
                         help='preset name or controller YAML file (default: table1)')
     parser.add_argument('--deadlines', default=deadlines, metavar='S1,S2,...',
@@ -76,16 +62,10 @@ class TraceRunOptions:
 
     @classmethod
     def from_args(cls, args) -> 'TraceRunOptions':
-        from shepherd_sim.engines import ENGINES
-        full, quick = args._trace_trials
-        trials = args.trials if args.trials is not None else (quick if args.quick else full)
-        if trials < 1:
-            raise ConfigError(f'--trials={trials} must be >= 1')
-        if args.jobs is not None and args.jobs < 1:
-            raise ConfigError(f'--jobs={args.jobs} must be >= 1')
-        if args.engine not in ENGINES:
-            raise ConfigError(f'--engine={args.engine!r} is not allowed; choose one of: '
-                              f'{", ".join(ENGINES)}')
+        from .common import count_trials
+        from .options import check_engine
+        trials = count_trials(args._trace_trials, args.trials, args.quick, args.jobs)
+        check_engine(args.engine)
         if not (args.frame_seconds > 0 and math.isfinite(args.frame_seconds)):
             raise ConfigError(f'--frame-seconds={args.frame_seconds} must be > 0')
         deadlines = tuple(sorted(set(number_list(args.deadlines, '--deadlines'))))
