@@ -1,4 +1,5 @@
 """sim_worker nodes and the RemoteEvaluator: same numbers as in-process, shared work, faults."""
+import math
 import os
 import shutil
 import signal
@@ -196,3 +197,92 @@ def test_no_workers_is_a_one_line_error(ros):
             ev(*genomes_and_seeds(G=1, N=1))
     finally:
         ev.close()
+
+
+@pytest.mark.parametrize('param, line', [
+    ('jobs:=-1', 'sim_worker: jobs=-1 must be >= 0'),
+    ('jobs:=abc', "sim_worker: jobs='abc' must be an integer"),
+    ('engine:=bullet', "sim_worker: engine='bullet' is not allowed; choose one of: fast, "
+                       'pymunk, enki'),
+    ('feedback_every:=-3', 'sim_worker: feedback_every=-3 must be >= 0'),
+    ('job:=2', "sim_worker: unknown parameter 'job' (from --params-file or -p) for "
+               '/shepherd_worker_bad/sim_worker; did you mean jobs?'),
+    ('scenario_file:=/nonexistent/scn.yaml', "'/nonexistent/scn.yaml'"),
+])
+def test_a_bad_worker_parameter_ends_it_with_one_line(ros_env, param, line):
+    exe = shutil.which('sim_worker', path=ros_env.env.get('PATH'))
+    done = subprocess.run([exe, '--ros-args', '-r', '__ns:=/shepherd_worker_bad', '-p', param],
+                          env=ros_env.env, capture_output=True, text=True, timeout=120)
+    err = done.stderr
+    assert done.returncode == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('sim_worker: ') and line in lines[0], err
+
+
+def test_hostile_goals_are_refused_with_one_line_and_the_worker_goes_on(ros):
+    from rclpy.action import ActionClient
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    import rclpy
+    from rclpy.parameter_client import AsyncParameterClient
+    from shepherd_msgs.action import EvaluateTrials
+    context, worker = ros
+    proc = worker('hostile', 'feedback_every:=1')
+    node = rclpy.create_node('probe', context=context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    client = ActionClient(node, EvaluateTrials, '/shepherd_worker_hostile/evaluate_trials')
+    assert client.wait_for_server(timeout_sec=60)
+
+    def send(feedback=None, **goal):
+        fut = client.send_goal_async(EvaluateTrials.Goal(**goal), feedback_callback=feedback)
+        ex.spin_until_future_complete(fut, timeout_sec=30)
+        return fut.result()
+
+    def call(**goal):
+        res = send(**goal).get_result_async()
+        ex.spin_until_future_complete(res, timeout_sec=120)
+        return res.result().result
+
+    table = [float(v) for v in paper.TABLE1]
+    for goal, needle in (
+            (dict(controller=[math.nan] * 8, seeds=[1]), 'controller value 0 = nan is outside'),
+            (dict(controller=[math.inf, *table[1:]], seeds=[1]), 'value 0 = inf is outside'),
+            (dict(controller=table, seeds=[2 ** 63]), 'is not a trial seed; allowed: 0 to'),
+            (dict(scenario_yaml='{{{', controller=table, seeds=[1]), 'scenario_yaml'),
+            (dict(scenario_yaml='n_sheep: 100000', controller=table, seeds=[1]),
+             'fit (spawn density'),
+            (dict(scenario_yaml='duration: .nan', controller=table, seeds=[1]), 'duration=nan'),
+            (dict(scenario_yaml='x' * 100000, controller=table, seeds=[1]), 'scenario_yaml')):
+        r = call(**goal)
+        assert not r.success and needle in r.message and '\n' not in r.message, (goal, r)
+    # the parameters are read at start-up: a change is refused, not ignored
+    params = AsyncParameterClient(node, '/shepherd_worker_hostile/sim_worker')
+    assert params.wait_for_services(timeout_sec=30)
+    fut = params.set_parameters([Parameter('jobs', value=4)])
+    ex.spin_until_future_complete(fut, timeout_sec=30)
+    refused, = fut.result().results
+    assert not refused.successful and 'read-only' in refused.reason, refused
+    # a canceled goal stops after the trial under way
+    scn = ScenarioConfig(n_shepherds=3, n_sheep=5, duration=300.0)
+    got = []
+    handle = send(feedback=lambda m: got.append(m.feedback.done),
+                  scenario_yaml=scn.to_yaml(), controller=table, seeds=list(range(1, 200)))
+    deadline = time.monotonic() + 60
+    while not got and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.1)
+    cancel = handle.cancel_goal_async()
+    ex.spin_until_future_complete(cancel, timeout_sec=30)
+    res = handle.get_result_async()
+    ex.spin_until_future_complete(res, timeout_sec=120)
+    done = res.result().result
+    assert not done.success and done.message.startswith('canceled after'), done
+    assert int(done.message.split()[2]) < 199
+    # and the worker goes on, with the in-process result
+    seeds = trial_seeds(5, 3)
+    r = call(scenario_yaml=SCENARIO.to_yaml(), controller=table, seeds=[int(s) for s in seeds])
+    from shepherd_sim.engines import make_engine
+    assert r.success and list(r.fitness) == \
+        make_engine('fast').run(SCENARIO, paper.TABLE1, seeds).fitness.tolist()
+    assert proc.poll() is None
+    node.destroy_node()

@@ -18,9 +18,9 @@ def as_table(controller, sensor_states: int) -> np.ndarray:
     if values.size != 2 * sensor_states:
         raise ConfigError(f'controller has {values.size} values; a {sensor_states}-state sensor '
                           f'needs {2 * sensor_states}')
-    bad = [v for v in values if not math.isfinite(v) or abs(v) > 1.0]
+    bad = [(k, float(v)) for k, v in enumerate(values) if not math.isfinite(v) or abs(v) > 1.0]
     if bad:
-        raise ConfigError(f'controller value {bad[0]!r} is outside [-1, 1]')
+        raise ConfigError(f'controller value {bad[0][0]} = {bad[0][1]!r} is outside [-1, 1]')
     table = np.zeros((6, 2))
     table[:sensor_states] = values.reshape(sensor_states, 2)
     return table

@@ -134,7 +134,7 @@ def names() -> list[str]:
     return [s.name for s in specs()]
 
 
-def describe(spec: Spec):
+def describe(spec: Spec, read_only: bool = False):
     """Build a ParameterDescriptor with the field's help, unit and allowed values."""
     from rcl_interfaces.msg import ParameterDescriptor
     md = spec.field.metadata
@@ -148,7 +148,8 @@ def describe(spec: Spec):
     if md.get('hi') is not None:
         limits.append(('< ' if md['hi_open'] else '<= ') + str(md['hi']))
     return ParameterDescriptor(name=spec.name, description=text,
-                               additional_constraints='; '.join(limits), dynamic_typing=True)
+                               additional_constraints='; '.join(limits), dynamic_typing=True,
+                               read_only=read_only)
 
 
 def values_of(scenario: ScenarioConfig | None = None,
@@ -200,13 +201,16 @@ def check_together(settings: SimNodeConfig, scenario: ScenarioConfig) -> None:
         settings.camera.check_budget(scenario.n_shepherds)
 
 
-def check_overrides(node) -> None:
-    """Refuse a parameter that a params file or -p gave `node` but the node does not have."""
+def check_overrides(node, known=None) -> None:
+    """Refuse a parameter that a params file or -p gave `node` but the node does not have.
+
+    `known`: the names to suggest instead (default: the sim node's).
+    """
     import difflib
     unknown = sorted(name for name in node._parameter_overrides
                      if not node.has_parameter(name) and not name.startswith('qos_overrides.'))
     if unknown:
-        close = difflib.get_close_matches(unknown[0], names(), n=1)
+        close = difflib.get_close_matches(unknown[0], names() if known is None else known, n=1)
         hint = f'; did you mean {close[0]}?' if close else '; see `ros2 param list`'
         raise ConfigError(f'unknown parameter {show(unknown[0])} (from --params-file or -p) for '
                           f'{node.get_fully_qualified_name()}{hint}')
