@@ -147,6 +147,7 @@ from shepherd_sim import paper
 from shepherd_sim.config import ScenarioConfig
 from shepherd_sim.controller_table import as_table
 from shepherd_sim.engines import make_engine
+from shepherd_sim.world import World
 t_import = time.perf_counter() - t
 cpu_import = time.process_time() - c
 scn = ScenarioConfig(duration=1.0)
@@ -164,9 +165,13 @@ def cold_compile_seconds():
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
         c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        out = subprocess.run([sys.executable, '-c', COLD_SCRIPT], env=env, check=True,
-                             capture_output=True, text=True).stdout.split()
+        done = subprocess.run([sys.executable, '-c', COLD_SCRIPT], env=env,
+                              capture_output=True, text=True)
         c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if done.returncode != 0:
+            last = (done.stderr.strip().splitlines() or ['no output'])[-1]
+            raise SystemExit(f'the cold compile failed (exit {done.returncode}): {last}')
+        out = done.stdout.split()
     t_import, total, cpu_import = float(out[-3]), float(out[-2]), float(out[-1])
     cpu = c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime - cpu_import
     return total - t_import, cpu
