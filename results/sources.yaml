@@ -21,8 +21,8 @@ inputs:
     note: the m3 model (docs/FIDELITY.md)
   engines:
     command: scripts/shepherd figure engines
-    date: 2026-12-19
-    note: the cross-engine study (fast, pymunk, Enki); cells cached in results/figures/engines/data (docs/FIDELITY.md, "The paper's simulator")
+    date: 2026-12-20
+    note: the cross-engine study (fast, pymunk, Enki); cells computed on 2026-12-19 and 2026-12-20, cached in results/figures/engines/data (docs/FIDELITY.md, "The paper's simulator")
   fig3:
     command: scripts/shepherd figure 3 --out results/figures/fig3
     date: 2026-12-19

@@ -252,3 +252,45 @@ def test_fig2_from_a_single_run_folder_and_from_neither(tmp_path, capsys):
     assert cli.main(['figure', '2', str(tmp_path / 'empty')]) == 2
     err = capsys.readouterr().err.strip()
     assert 'no log.jsonl or run_*/log.jsonl' in err and '\n' not in err
+
+
+ENGINE_HEADER = ['question', 'condition', 'variant', 'trials', 'success_mean',
+                 'deliver_median_s']
+
+
+def test_the_engine_study_is_checked_from_its_numbers(tmp_path):
+    """Each Enki finding follows the cells: as shipped it holds, changed it deviates."""
+    cells = [['model', 'table1', 'enki', 100, 1.0, 358],
+             ['model', 'table1', 'fast', 100, 1.0, 401],
+             ['model', 'printed+camera', 'enki', 100, 0.07, 'nan'],
+             ['scaling', 'm=13', 'enki', 50, 1.0, 942],
+             ['scaling', 'm=15', 'enki', 50, 0.0, 'nan'],
+             ['noise', 'sheep/p=0.7', 'enki', 50, 0.90, 418],
+             ['noise', 'goal/p=0.7', 'enki', 50, 0.99, 1000]]
+    write(tmp_path / 'engines.csv', ENGINE_HEADER, cells)
+    rows = claims.check_engines(claims.Results.folder(tmp_path))
+    assert [r.verdict for r in rows] == [claims.HOLDS] * 4 and not any(r.paper for r in rows)
+    assert 'Enki, m = 15: 0 % (50 trials' in rows[1].ours and 'engines.csv' in rows[1].ours
+    changed = [['scaling', 'm=15', 'enki', 50, 0.6, 1300] if c[1] == 'm=15' else
+               ['model', 'table1', 'enki', 100, 1.0, 450] if c[:3] == ['model', 'table1', 'enki']
+               else ['noise', 'goal/p=0.7', 'enki', 50, 0.5, 'nan'] if c[1] == 'goal/p=0.7'
+               else c for c in cells]
+    write(tmp_path / 'engines.csv', ENGINE_HEADER, changed)
+    rows = claims.check_engines(claims.Results.folder(tmp_path))
+    assert [r.verdict for r in rows] == [claims.HOLDS, claims.FAILS, claims.FAILS, claims.FAILS]
+    write(tmp_path / 'engines.csv', ENGINE_HEADER, [c for c in cells if c[1] != 'm=15'])
+    rows = claims.check_engines(claims.Results.folder(tmp_path))
+    assert rows[1].verdict == claims.MISSING
+
+
+def test_the_shipped_engine_study_checks_name_their_numbers(tmp_path):
+    out = tmp_path / 'out'
+    assert cli.main(['report', '--from-results', str(RESULTS), '--out', str(out)]) == 0
+    mine = unescape((out / 'report.html').read_text()).split(f'<h2>{OURS_HEADING}</h2>')[1]
+    cells = {(r['question'], r['condition'], r['variant']): r for r in
+             claims.read_csv(RESULTS / 'figures' / 'engines' / 'engines.csv')}
+    enki = float(cells['model', 'table1', 'enki']['deliver_median_s'])
+    fast = float(cells['model', 'table1', 'fast']['deliver_median_s'])
+    row = re.search(r"Enki's flock arrives sooner than ours.*?</tr>", mine)[0]
+    assert f'Enki {enki:g} s' in row and f'fast {fast:g} s' in row
+    assert 'results/figures/engines/engines.csv' in row

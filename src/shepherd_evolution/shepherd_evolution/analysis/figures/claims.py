@@ -16,6 +16,7 @@ qualitative match from a mismatch.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 import math
 from pathlib import Path
 
@@ -698,9 +699,66 @@ def check_baselines(res):
     return out
 
 
+# --- The cross-engine study (this project's, issue 24) -------------------------------------
+
+def _engine_cells(res):
+    """{(question, condition, variant): row} of engines.csv (None without the study)."""
+    rows = res.rows('engines')
+    if rows is None:
+        return None
+    return {(r['question'], r['condition'], r['variant']): r for r in rows}
+
+
+def _cell_rate(cells, key):
+    row = cells.get(key)
+    return _rate(row) if row is not None and int(row['trials']) > 0 else None
+
+
+def _cell_median(cells, key):
+    """(median time to 90 %, trials) of a cell; nan if the median trial did not deliver."""
+    row = cells.get(key)
+    return None if row is None else (float(row['deliver_median_s']), int(row['trials']))
+
+
+def check_engines(res):
+    """Check what Enki, the paper's simulator, says about our modelling choices and findings."""
+    cells = _engine_cells(res)
+    if cells is None:
+        return []
+    where = res.where('engines')
+    rate = functools.partial(_cell_rate, cells)
+    t1, literal = rate(('model', 'table1', 'enki')), rate(('model', 'printed+camera', 'enki'))
+    m13, m15 = rate(('scaling', 'm=13', 'enki')), rate(('scaling', 'm=15', 'enki'))
+    sheep, goal = rate(('noise', 'sheep/p=0.7', 'enki')), rate(('noise', 'goal/p=0.7', 'enki'))
+    out = [
+        our_claim("In Enki, the paper's simulator, our default model herds and the paper-literal "
+                  'one does not (Table 1, m = 10, n = 20), as in our engines.',
+                  f'Enki, default model {t1} vs literal model with a camera {literal} '
+                  f'({where}; herds: 90 % or more; does not: 20 % or less)',
+                  every(at_least(t1, 0.9), at_most(literal, 0.2))),
+        our_claim('In Enki too, Table 1 collapses between 13 and 15 shepherds (n = 20).',
+                  f'Enki, m = 15: {m15} vs m = 13: {m13} ({where}; collapses: 10 % or less at '
+                  'm = 15 after 50 % or more at m = 13)',
+                  every(at_most(m15, 0.1), at_least(m13, 0.5))),
+        our_claim('At 1500 s Enki tolerates goal-only false negatives better than sheep-only '
+                  "ones (p = 0.7): the reverse of the paper's order, as the deadline decides it.",
+                  f'Enki, goal-only noise {goal} vs sheep-only noise {sheep} ({where}; better: '
+                  'above)', above(goal, sheep)),
+    ]
+    enki, fast = (_cell_median(cells, ('model', 'table1', v)) for v in ('enki', 'fast'))
+    if enki is not None and fast is not None:
+        ok = None if math.isnan(enki[0]) or math.isnan(fast[0]) else enki[0] < fast[0]
+        out.append(our_claim("Enki's flock arrives sooner than ours (Table 1, m = 10, n = 20).",
+                             f'median time to deliver 90 % of the sheep: Enki {enki[0]:g} s '
+                             f'({enki[1]} trials) vs fast {fast[0]:g} s ({fast[1]} trials) '
+                             f'({where}; sooner: less)', res.decided(ok, min(enki[1], fast[1]))))
+    return out
+
+
 CHECKS = {'2': check_2, '3': check_3, '4': check_4, '5': check_5, '6': check_6, '7': check_7,
           '8': check_8, 'dynamic_goal': check_dynamic_goal, 'baselines': check_baselines,
-          'scaling_mechanism': check_scaling_mechanism, 'noise_deadline': check_noise_deadline}
+          'scaling_mechanism': check_scaling_mechanism, 'noise_deadline': check_noise_deadline,
+          'engines': check_engines}
 
 
 def checks_of(name: str):
