@@ -314,8 +314,9 @@ def test_attach_waits_until_every_trial_topic_is_advertised(ros_env):
                 graph.create_publisher(WorldState, topic, 10)
             executor.spin_once(timeout_sec=seconds)
         client = SimpleNamespace(node=tap, spin_for=spin_for)
-        args = Namespace(foxglove='127.0.0.1:0', foxglove_wait=None)
-        with live_view.from_args(args, ScenarioConfig()) as live:
+        options = live_view.LiveOptions.from_args(
+            Namespace(foxglove='127.0.0.1:0', foxglove_wait=None))
+        with live_view.open_live(options, ScenarioConfig()) as live:
             live.attach(client, [topic])
             assert len(spins) >= 20 and topic in live.view.channels
     finally:

@@ -8,7 +8,10 @@ shown it yet). It loses what comes in a burst of more than 5 while it prints, an
 the replay has not delivered when it exits.
 It must print all 302. (Before the replay kept the recorded gaps after falling behind, it
 sent the messages that were late from reading the next chunk of the bag in one burst: 135 to
-295 of 302 arrived.)
+295 of 302 arrived.) The replay runs at a quarter of the recorded speed (`--rate 0.25`): the
+lockstep trial was recorded about 10 ms a tick, and an echo that a busy machine (a parallel
+test) stops for 50 ms then misses a message however well the replay paces; at 40 ms a tick a
+stop of 200 ms is needed (at full speed tick 112 of 302 was lost once beside test_run_cli).
 """
 import re
 import signal
@@ -58,7 +61,7 @@ def test_a_default_qos_echo_gets_every_message(ros2, ros_env, tmp_path):
     env = dict(ros_env.env, PYTHONPATH=ros2.env.get('PYTHONPATH', ''), PATH=ros2.env['PATH'],
                PYTHONUNBUFFERED='1')
     replay = subprocess.Popen(['shepherd', 'replay', str(bag), '--topics', '/world_state',
-                               '--wait-for-subscribers'], env=ros_env.env,
+                               '--wait-for-subscribers', '--rate', '0.25'], env=ros_env.env,
                               stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     echo, lines = None, []
     try:

@@ -19,10 +19,9 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from ..recording import animation
-    animation.fill_defaults(args)
-    animation.check_arguments(args.out, args.frame_step, args.fps, args.trail)
+    opts = animation.AnimationOptions.from_args(args, args.out)
     frames = animation.frames_from_bag(args.file, args.topic)
-    count = animation.write(frames, args.out, frame_step=args.frame_step, fps=args.fps,
-                            trail=args.trail, title=args.title, progress=not args.no_progress)
+    count = animation.write(frames, opts.path, frame_step=opts.frame_step, fps=opts.fps,
+                            trail=opts.trail, title=args.title, progress=not args.no_progress)
     print(f'animation: {args.out} ({count} frames, {frames[-1].time:g} s of sim time)')
     return 0

@@ -60,9 +60,9 @@ def _plan(info, topics):
 
 
 def _check(args):
-    """One-line errors for bad values and for options that would do nothing."""
-    from ..recording.live_view import wait_option
-    wait_option(args)
+    """Refuse bad values and options that would do nothing (one line); the LiveOptions."""
+    from ..recording.live_view import LiveOptions
+    live = LiveOptions.from_args(args)
     if args.delay is not None and getattr(args, 'foxglove_wait', None) is not None:
         raise ShepherdError(f'--delay {args.delay:g} and --foxglove-wait '
                             f'{args.foxglove_wait:g}: the live view waits for its client '
@@ -77,12 +77,13 @@ def _check(args):
         args.delay = DELAY
     if args.delay < 0:
         raise ShepherdError(f'--delay {args.delay} must be >= 0')
+    return live
 
 
 def run(args) -> int:
     if not args.rate > 0:
         raise ShepherdError(f'--rate {args.rate} must be > 0')
-    _check(args)
+    live = _check(args)
     from ..recording.bag_format import BagError
     from ..recording.interfaces import message_class
     from ..recording.qos import qos_profile
@@ -94,7 +95,8 @@ def run(args) -> int:
                             f'({", ".join(args.topics) if args.topics else "all"})')
     if args.foxglove is not None:
         from ..recording.live_view import serve_replay
-        return serve_replay(args, plan, _play)
+        return serve_replay(live, args.file, plan, _play,
+                            rate=args.rate, delay=args.delay, loop=args.loop)
     import rclpy
     from rclpy.duration import Duration
     from rclpy.signals import SignalHandlerOptions

@@ -97,12 +97,8 @@ def _check(args):
     if args.verbose and args.log_dir is not None:
         raise ConfigError(f'--log-dir {args.log_dir} does nothing with --verbose (the nodes '
                           'write to the terminal then)')
-    from ..recording.live_view import wait_option
-    wait_option(args)
     if args.frames is None:
         args.frames = FRAMES
-    from ..recording.animation import fill_defaults
-    fill_defaults(args)
     if args.timeout is not None and not args.timeout > 0:
         raise ConfigError(f'--timeout {args.timeout} must be > 0')
     if args.lost_after is not None and not args.lost_after > 0:
@@ -129,6 +125,9 @@ def _controller_spec(spec: str) -> str:
 
 def run(args) -> int:
     _check(args)
+    from ..recording.animation import AnimationOptions
+    from ..recording.live_view import LiveOptions
+    live, animated = LiveOptions.from_args(args), AnimationOptions.from_args(args, args.animate)
     from shepherd_controller.presets import load_controller
     from shepherd_sim import ros_params
 
@@ -156,7 +155,7 @@ def run(args) -> int:
 
     from ..recording import animation
     try:
-        result, seconds, states = _run_graph(args, scenario, settings, m)
+        result, seconds, states = _run_graph(args, scenario, settings, m, live, animated)
     except ShepherdError as exc:
         if not args.record:
             raise
@@ -165,15 +164,15 @@ def run(args) -> int:
     if args.snapshot:
         _snapshot(args.snapshot, snapshot_states(states, scenario.ticks, args.frames),
                   scenario, args.seed, result)
-    if args.animate:
-        animation.from_run(args, states, scenario, result)
+    if animated is not None:
+        animation.from_run(animated, states, scenario, result, args.controller, args.seed)
     if args.record:
         _check_recording(args.record, args.namespace, result.trial, settings)
         print(f'recorded: {args.record}')
     return 0
 
 
-def _run_graph(args, scenario, settings, m):
+def _run_graph(args, scenario, settings, m, live_options, animation_options):
     """Bring the graph up, run the trial, stop every node: (result, seconds, states)."""
     from shepherd_sim import ros_params
 
@@ -183,8 +182,8 @@ def _run_graph(args, scenario, settings, m):
     env = dict(os.environ)
     if args.domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(args.domain_id)
-    animated = animation.keep_ticks(args, scenario)
-    with bringup.exit_on_signals(), live_view.from_args(args, scenario) as live, \
+    animated = animation.keep_ticks(animation_options, scenario)
+    with bringup.exit_on_signals(), live_view.open_live(live_options, scenario) as live, \
             tempfile.TemporaryDirectory(prefix='shepherd-run-') as tmp, \
             bringup.Bringup(env, log_dir=args.log_dir, echo=args.verbose) as graph:
         params_file = Path(tmp) / 'sim.yaml'

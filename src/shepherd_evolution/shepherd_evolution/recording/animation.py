@@ -53,7 +53,7 @@ def frame_of(msg) -> Frame:
 
 
 def add_animation_arguments(group, *, output: bool = True) -> None:
-    """--frame-step, --fps, --trail (and --animate); None until `fill_defaults(args)`."""
+    """--frame-step, --fps, --trail (and --animate); `AnimationOptions.from_args` reads them."""
     if output:
         group.add_argument('--animate', default=None, metavar='FILE.gif|FILE.mp4',
                            help='write an animation of the trial')
@@ -67,11 +67,24 @@ def add_animation_arguments(group, *, output: bool = True) -> None:
                             '0: none)')
 
 
-def fill_defaults(args) -> None:
-    """Give the animation options their defaults where the command line left them out."""
-    for name, value in (('frame_step', FRAME_STEP), ('fps', FPS), ('trail', TRAIL)):
-        if getattr(args, name) is None:
-            setattr(args, name, value)
+@dataclass(frozen=True)
+class AnimationOptions:
+    """An animation's file and its --frame-step, --fps and --trail, checked once."""
+
+    path: str
+    frame_step: float = FRAME_STEP
+    fps: float = FPS
+    trail: float = TRAIL
+
+    @classmethod
+    def from_args(cls, args, path) -> 'AnimationOptions | None':
+        """None without `path`; the defaults where the command line left options out."""
+        if not path:
+            return None
+        given = {name: getattr(args, name) for name in ('frame_step', 'fps', 'trail')}
+        opts = cls(str(path), **{k: v for k, v in given.items() if v is not None})
+        check_arguments(opts.path, opts.frame_step, opts.fps, opts.trail)
+        return opts
 
 
 def check_arguments(path, frame_step: float, fps: float, trail: float) -> None:
@@ -102,12 +115,11 @@ def sampler(period: float = SAMPLE):
     return keep
 
 
-def keep_ticks(args, scenario):
-    """For `shepherd run`: check the options; tick -> keep its world_state for --animate."""
-    if not getattr(args, 'animate', None):
+def keep_ticks(opts: AnimationOptions | None, scenario):
+    """For `shepherd run`: tick -> keep its world_state for --animate."""
+    if opts is None:
         return lambda tick: False
-    check_arguments(args.animate, args.frame_step, args.fps, args.trail)
-    every = max(1, int(round(min(SAMPLE, args.frame_step) / scenario.world.control_period)))
+    every = max(1, int(round(min(SAMPLE, opts.frame_step) / scenario.world.control_period)))
     return lambda tick: tick % every == 0 or tick == scenario.ticks
 
 
@@ -219,14 +231,18 @@ def _one_line(exc) -> str:
     return ' '.join(str(exc).split())[:200] or type(exc).__name__
 
 
-def from_run(args, states: dict, scenario, result) -> None:
-    """`shepherd run --animate`: the kept world states of the trial, into args.animate."""
+def from_run(opts: AnimationOptions, states: dict, scenario, result, label: str,
+             seed: int) -> None:
+    """`shepherd run --animate`: the kept world states of the trial, into opts.path.
+
+    `label` names the controller in the title.
+    """
     if not states:
         raise ShepherdError('no world_state message was received; no animation drawn')
     frames = [frame_of(states[t]) for t in sorted(states)]
     trial = result.trial
-    title = (f'{args.controller}: {scenario.n_shepherds} shepherds, {scenario.n_sheep} sheep, '
-             f'seed {args.seed} ({100 * trial.success_rate:.0f} % in the goal region at the end)')
-    count = write(frames, args.animate, frame_step=args.frame_step, fps=args.fps,
-                  trail=args.trail, title=title, robot_radius=scenario.world.robot_radius)
-    print(f'animation: {args.animate} ({count} frames)')
+    title = (f'{label}: {scenario.n_shepherds} shepherds, {scenario.n_sheep} sheep, '
+             f'seed {seed} ({100 * trial.success_rate:.0f} % in the goal region at the end)')
+    count = write(frames, opts.path, frame_step=opts.frame_step, fps=opts.fps,
+                  trail=opts.trail, title=title, robot_radius=scenario.world.robot_radius)
+    print(f'animation: {opts.path} ({count} frames)')

@@ -28,6 +28,7 @@ stops the server and frees the port.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import errno
 import functools
 import json
@@ -473,17 +474,25 @@ def add_live_arguments(group, *, wait: bool = True) -> None:
                                 f'{SETTLE:g} s), before the first message (default: no wait)')
 
 
-def wait_option(args) -> float:
-    """--foxglove-wait S: S (0 without it); ShepherdError if bad or without --foxglove."""
-    wait = getattr(args, 'foxglove_wait', None)
-    if wait is None:
-        return 0.0
-    if args.foxglove is None:
-        raise ShepherdError(f'--foxglove-wait {wait:g} needs --foxglove (there is no live '
-                            'view to wait for)')
-    if not wait >= 0:
-        raise ShepherdError(f'--foxglove-wait {wait:g} must be >= 0')
-    return wait
+@dataclass(frozen=True)
+class LiveOptions:
+    """--foxglove [HOST:]PORT and --foxglove-wait S, parsed once by the command."""
+
+    address: str | None          # where to serve the live view; None: no live view
+    wait: float = 0.0            # s to wait for a client before the first message (0: none)
+
+    @classmethod
+    def from_args(cls, args) -> 'LiveOptions':
+        """Parse the options; a bad wait, or one without --foxglove, is one line."""
+        wait = getattr(args, 'foxglove_wait', None)
+        if wait is None:
+            return cls(args.foxglove)
+        if args.foxglove is None:
+            raise ShepherdError(f'--foxglove-wait {wait:g} needs --foxglove (there is no live '
+                                'view to wait for)')
+        if not wait >= 0:
+            raise ShepherdError(f'--foxglove-wait {wait:g} must be >= 0')
+        return cls(args.foxglove, float(wait))
 
 
 def announce(view: LiveView) -> None:
@@ -561,14 +570,13 @@ class _LiveRun:
         self.tap.close()
 
 
-def from_args(args, scenario) -> _LiveRun:
+def open_live(options: LiveOptions, scenario) -> _LiveRun:
     """Open the live view asked for by --foxglove (a no-op without it), before any node."""
-    wait = wait_option(args)
-    if args.foxglove is None:
+    if options.address is None:
         return _LiveRun(None, 0.0)
-    view = LiveView(args.foxglove, robot_radius=scenario.world.robot_radius)
+    view = LiveView(options.address, robot_radius=scenario.world.robot_radius)
     announce(view)
-    return _LiveRun(view, wait)
+    return _LiveRun(view, options.wait)
 
 
 # --- `shepherd replay --foxglove` --------------------------------------------------------
@@ -583,16 +591,15 @@ class _Forward:
         self.view.publish(self.topic, self.msgtype, data)
 
 
-def serve_replay(args, plan: dict, play) -> int:
+def serve_replay(options: LiveOptions, path, plan: dict, play, *, rate: float, delay: float,
+                 loop: bool) -> int:
     """Replay a bag into a live view, without a ROS graph.
 
-    `play(path, sinks, rate, iter_messages)` paces the messages as `shepherd replay` does.
+    `play(path, sinks, rate, iter_messages)` paces the messages as `shepherd replay` does;
+    without --foxglove-wait the first message goes `delay` s after the view opened.
     """
     from .reader import iter_messages
-    if not args.rate > 0:
-        raise ShepherdError(f'--rate {args.rate} must be > 0')
-    wait = wait_option(args)
-    with LiveView(args.foxglove) as view:
+    with LiveView(options.address) as view:
         announce(view)
         from .bag_format import BagError
         sinks = {}
@@ -604,17 +611,17 @@ def serve_replay(args, plan: dict, play) -> int:
                 continue
             sinks[name] = _Forward(view, name, t.msgtype)
         total = sum(plan[name].count for name in sinks)
-        if wait > 0:
-            _wait_for_viewer(view, wait)
+        if options.wait > 0:
+            _wait_for_viewer(view, options.wait)
         else:
-            time.sleep(args.delay)
+            time.sleep(delay)
         print(f'shepherd replay: {total} messages on {len(sinks)} topics to {view.url}, at '
-              f'{args.rate:g}x{" (looping)" if args.loop else ""}', file=sys.stderr, flush=True)
+              f'{rate:g}x{" (looping)" if loop else ""}', file=sys.stderr, flush=True)
         sent = 0
         while True:
-            sent += play(args.file, sinks, args.rate, iter_messages)
+            sent += play(path, sinks, rate, iter_messages)
             view.release_results()       # after every other message of the pass
-            if not args.loop:
+            if not loop:
                 break
             view.new_session()
         view.close('the replay is over')
