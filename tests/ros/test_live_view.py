@@ -239,7 +239,9 @@ def test_a_late_subscriber_gets_the_trial_from_tick_0(ros_env, ref, subprotocol)
     """
     from rclpy.serialization import deserialize_message
     from shepherd_msgs.msg import LineOfSight, TrialResult
-    scn = ScenarioConfig(n_shepherds=3, n_sheep=5, duration=100.0)
+    # 4000 ticks: a trial that a fast machine runs in the 3 s before the client connects ends
+    # and closes the view first (refused once in CI with 1000 ticks)
+    scn = ScenarioConfig(n_shepherds=3, n_sheep=5, duration=400.0)
     seed = 3
     _, outcome, expected = ref.trial(scn, seed)
     ns = f'late_{ros_env.domain_id}_{subprotocol.split(".")[1]}'
@@ -247,7 +249,7 @@ def test_a_late_subscriber_gets_the_trial_from_tick_0(ros_env, ref, subprotocol)
               f'/{ns}/trial_result']
     with busy_cores():
         proc = subprocess.Popen(
-            ['shepherd', 'run', '--shepherds', '3', '--sheep', '5', '--duration', '100',
+            ['shepherd', 'run', '--shepherds', '3', '--sheep', '5', '--duration', '400',
              '--seed', str(seed), '--namespace', ns, '--foxglove', '127.0.0.1:0'],
             env=ros_env.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:

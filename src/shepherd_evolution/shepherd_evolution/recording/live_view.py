@@ -294,10 +294,12 @@ class RosTap:
     is known, with a QoS that matches the publishers (recording/qos.py), as the recorder
     does; hidden topics, `/rosout` and `/parameter_events` are left out. Messages published
     before `since_ns` (time.time_ns(); None: none) go to the view's subscribers but are not
-    kept.
+    kept. The tap reports its progress as a recorder does (progress.py), so a lockstep sim
+    holds its next tick while the tap lags: the view gets every message of a lockstep trial,
+    however busy the machine.
     """
 
-    def __init__(self, node, view: LiveView, period: float = 0.25, depth: int = 1000):
+    def __init__(self, node, view: LiveView, period: float = 0.25, depth: int = 5000):
         import threading
 
         import rclpy
@@ -314,6 +316,9 @@ class RosTap:
         self.stamps: dict[str, list[int]] = {}   # topic -> stamps of its current trial
         self.last: dict[str, bytes] = {}         # topic -> its last message
         self.since_ns: int | None = None
+        from .progress import ProgressReport
+        # a lockstep sim holds its next tick while the tap lags, as for a recorder
+        self.progress = ProgressReport(self.node, self._last_stamps)
         self.discover()
         self.timer = self.node.create_timer(period, self.discover)
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -377,6 +382,11 @@ class RosTap:
                 seen.clear()              # the stamps went back: a new trial
             seen.append(stamp)
         self.view.publish(topic, msgtype, data)
+        if stamp is not None:
+            self.progress.changed()
+
+    def _last_stamps(self) -> list[tuple[str, int]]:
+        return [(t, s[-1] if s else -1) for t, s in list(self.stamps.items())]
 
     def wait_complete(self, result_topic: str, spin, limit: float = COMPLETE_WAIT) -> list:
         """Wait until every topic forwarded has each tick of the trial just ended.
@@ -449,7 +459,8 @@ class RosTap:
                 return
 
     def close(self) -> None:
-        """Stop the thread and destroy the node (idempotent)."""
+        """Tell the sims the tap is gone, stop the thread and destroy the node (idempotent)."""
+        self.progress.close()
         self.stopping = True
         if self.thread.is_alive():
             self.thread.join(5.0)

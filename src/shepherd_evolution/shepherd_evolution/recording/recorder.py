@@ -1,30 +1,24 @@
 """`Recorder`: the topics of a live ROS graph, raw, into a `BagWriter`, reporting its progress.
 
 While it records, the recorder publishes shepherd_msgs/RecorderProgress on
-`/recorder_progress` (`shepherd_sim.conversions.RECORDER_PROGRESS`): for every stamped topic
-(`stamps`), the stamp of the last message written. It does so at most every
-`PROGRESS_PERIOD` s while messages arrive, and every `HEARTBEAT` s anyway; the last report
-says `closing`. A lockstep sim_node waits for it (`shepherd_sim.recorder_gate`), so a
+`/recorder_progress` (progress.py): for every stamped topic (`stamps`), the stamp of the last
+message written. A lockstep sim_node waits for it (`shepherd_sim.recorder_gate`), so a
 recording of a lockstep trial is complete whatever the load.
 """
 from __future__ import annotations
 
 import fnmatch
 import functools
-import os
 import threading
 import time
 from typing import Iterable
-import uuid
 
 from .bag_format import BagError, BagMessage
 from .interfaces import message_class
+from .progress import ProgressReport
 from .qos import matching_qos, offered_qos
 from .stamps import read_stamp, stamp_offset
 from .writer import BagWriter
-
-PROGRESS_PERIOD = 0.01   # s between progress reports at most, while messages arrive
-HEARTBEAT = 0.25         # s between progress reports at least
 
 
 def is_hidden(topic: str) -> bool:
@@ -72,11 +66,7 @@ class Recorder:
         self._offsets: dict[str, int | None] = {}
         self.stamps: dict[str, list[int]] = {}
         self._lock = threading.Lock()
-        self._progress = None
-        self._reported = 0.0
-        self._changed = False
-        if progress:
-            self._start_progress()
+        self._progress = ProgressReport(node, self._last_stamps) if progress else None
         self.discover()
         self._discovery = node.create_timer(discovery_period, self.discover)
         self._flusher = node.create_timer(flush_period, self.writer.flush)
@@ -117,36 +107,10 @@ class Recorder:
                 if complete():
                     return
 
-    def _start_progress(self):
-        from shepherd_msgs.msg import RecorderProgress
-        from shepherd_sim.conversions import RECORDER_PROGRESS, RECORDER_PROGRESS_QOS
-        self._progress_msg = RecorderProgress(
-            node=self.node.get_fully_qualified_name(),
-            session=f'{os.getpid()}-{uuid.uuid4().hex[:12]}')
-        self._progress = self.node.create_publisher(RecorderProgress, RECORDER_PROGRESS,
-                                                    RECORDER_PROGRESS_QOS)
-        self._heartbeat = self.node.create_timer(PROGRESS_PERIOD * 2, self._on_heartbeat)
-        self.report()
-
-    def report(self, closing: bool = False) -> None:
-        """Publish the stamp of the last message written on every stamped topic."""
-        if self._progress is None:
-            return
-        msg = self._progress_msg
-        msg.closing = closing
+    def _last_stamps(self) -> list[tuple[str, int]]:
+        """(topic, stamp of the last message written; -1: none) for every stamped topic."""
         with self._lock:
-            pairs = [(t, s[-1] if s else -1) for t, s in self.stamps.items()]
-            self._changed = False
-        msg.topics = [t for t, _ in pairs]
-        msg.stamps = [s for _, s in pairs]
-        self._reported = time.monotonic()
-        self._progress.publish(msg)
-
-    def _on_heartbeat(self):
-        if self._closed:
-            return
-        if self._changed or time.monotonic() - self._reported >= HEARTBEAT:
-            self.report()
+            return [(t, s[-1] if s else -1) for t, s in self.stamps.items()]
 
     def wants(self, topic: str) -> bool:
         """Tell whether this recorder records `topic` once a publisher of it appears."""
@@ -210,9 +174,8 @@ class Recorder:
                     if seen and stamp < seen[-1]:
                         seen.clear()   # the stamps went back: a new trial
                     seen.append(stamp)
-                    self._changed = True
-                if time.monotonic() - self._reported >= PROGRESS_PERIOD:
-                    self.report()
+                if self._progress is not None:
+                    self._progress.changed()
         if stop and not stale:
             if self.stop_message is None:
                 self.stop_message = BagMessage(topic, self.writer.topics[topic].msgtype, now,
@@ -225,16 +188,10 @@ class Recorder:
         """Stop subscribing, say so to the sims, and finish the file (idempotent)."""
         self.done.set()
         if not self._closed and self._progress is not None:
-            try:
-                self.report(closing=True)
-            except Exception:  # the node is already shut down: nobody listens any more
-                pass
+            self._progress.close()        # closing, acknowledged by the sims
         self._closed = True
         with self._lock:
-            timers = [self._discovery, self._flusher]
-            if self._progress is not None:
-                timers.append(self._heartbeat)
-            for t in timers:
+            for t in (self._discovery, self._flusher):
                 try:
                     self.node.destroy_timer(t)
                 except Exception:  # already destroyed with the node
@@ -247,11 +204,4 @@ class Recorder:
                         pass
             self._subs = {}
             self.writer.close()
-        if self._progress is not None:
-            from rclpy.duration import Duration
-            try:   # the closing report reaches the sims before the publisher goes
-                self._progress.wait_for_all_acked(Duration(seconds=1.0))
-                self.node.destroy_publisher(self._progress)
-            except Exception:  # already destroyed with the node
-                pass
-            self._progress = None
+        self._progress = None
