@@ -1,7 +1,8 @@
 """The project's text dates its figures by machine and date, never by a work "session".
 
 The one technical use is the recorder's id in shepherd_msgs/RecorderProgress (`session`),
-which the recorder, the sim node's gate and their tests carry as a field.
+which the progress reports of recorders and the live view, the sim node's gate and their
+tests carry as a field.
 """
 from pathlib import Path
 import re
@@ -13,7 +14,7 @@ PLACES = ('README.md', 'docs', 'results', 'src', 'tests', 'benchmarks', 'scripts
 FIELD_FILES = {'src/shepherd_msgs/msg/RecorderProgress.msg',
                'src/shepherd_sim/shepherd_sim/recorder_gate.py',
                'src/shepherd_sim/shepherd_sim/sim_node.py',
-               'src/shepherd_evolution/shepherd_evolution/recording/recorder.py',
+               'src/shepherd_evolution/shepherd_evolution/recording/progress.py',
                'tests/sim/test_recorder_gate.py'}
 FIELD_ROW = re.compile(r'^\| `session` \|')       # README's table of RecorderProgress
 

@@ -2,9 +2,9 @@
 
 The bag is a real `shepherd run --record` of a 300-tick trial: 302 world states (the sim's
 start-up state, then ticks 0..300), recorded as they arrived. `ros2 topic echo` is started
-once the replay's publisher is there, with its default QoS: `sensor_data`, depth 5, made
-reliable and transient local when it sees the publisher (best effort when discovery has not
-shown it yet). It loses what comes in a burst of more than 5 while it prints, and whatever
+once the replay's publisher is there and `ros2 topic info` shows it, with its default QoS:
+`sensor_data`, depth 5, made reliable and transient local as it sees the publisher (best
+effort if discovery had not shown it yet: a lost sample is then never resent). It loses what comes in a burst of more than 5 while it prints, and whatever
 the replay has not delivered when it exits.
 It must print all 302. (Before the replay kept the recorded gaps after falling behind, it
 sent the messages that were late from reading the next chunk of the bag in one burst: 135 to
@@ -67,6 +67,13 @@ def test_a_default_qos_echo_gets_every_message(ros2, ros_env, tmp_path):
     try:
         first = replay.stderr.readline()          # printed once the publisher exists
         assert first.startswith(f'shepherd replay: {count} messages on 1 topics'), first
+        # as a user who sees the topic first: the daemon knows the publisher, so the echo's
+        # default QoS follows it (reliable); before discovery it would be best effort
+        cli = ros2cli.Ros2(ros2.exe, env, ros2.origin)
+        deadline = time.monotonic() + 60
+        while 'RELIABLE' not in cli.run('topic', 'info', '-v', '/world_state').stdout:
+            assert time.monotonic() < deadline, 'the daemon never showed the publisher'
+            time.sleep(0.5)
         echo = subprocess.Popen([ros2.exe, 'topic', 'echo', '/world_state',
                                  'shepherd_msgs/msg/WorldState', '--field', 'tick'],
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
