@@ -111,9 +111,14 @@ def _topics(ros2_env, wanted, timeout=60.0):
             return lines.splitlines()
 
 
-def _param(ros2_env, node, name):
-    got = ros2_env.run('param', 'get', '--no-daemon', '--timeout', '60', node, name)
-    return got.stdout.strip() or got.stderr.strip()
+def _param(ros2_env, node, name, tries=3):
+    """`ros2 param get`'s answer; asked again when a busy machine gave none (once in CI)."""
+    for _ in range(tries):
+        got = ros2_env.run('param', 'get', '--no-daemon', '--timeout', '60', node, name)
+        text = got.stdout.strip() or got.stderr.strip()
+        if text:
+            return text
+    return text
 
 
 def _stop_cleanly(launch):
